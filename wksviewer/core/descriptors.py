@@ -1,0 +1,126 @@
+"""Descriptors of one or two meshes on one shared grid, and distances from a picked vertex.
+
+This is the small façade the CLI, the app and the evaluation share: it chooses the grid,
+the signature and its distance for a descriptor kind.
+
+========  ===============================  ==========================  ==================
+kind      signature                        axis                        distance
+========  ===============================  ==========================  ==================
+wks       WKS, eq. (10)                    log energy e                eq. (11)
+hks       HKS, eqs. (2–3)                  log t                       L2
+shks      HKS / heat trace (Sun et al.)    log t                       L2
+========  ===============================  ==========================  ==================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .distance import best_matches, feature_distance
+from .signatures import N_ENERGIES, VARIANCE, EnergyGrid, TimeGrid, energy_grid, hks, time_grid, wks
+from .spectrum import Spectrum
+
+__all__ = ["Descriptors", "compute_descriptors", "KINDS", "KIND_NAMES"]
+
+KINDS = ("wks", "hks", "shks")
+KIND_NAMES = {"wks": "WKS", "hks": "HKS", "shks": "scaled HKS"}
+
+
+@dataclass(frozen=True, eq=False)
+class Descriptors:
+    """One kind of descriptor for one or more meshes, all on one grid.
+
+    Attributes
+    ----------
+    kind : {"wks", "hks", "shks"}
+    values : tuple of (n_i, M) float64
+        One matrix per spectrum, in the order given.
+    axis : (M,) float64
+        Log energy (WKS) or log time (HKS) of each column.
+    metric : {"wks", "l2"}
+    delta : float
+        Quadrature weight of eq. (11) (δ of the energy grid); 1 for L2.
+    grid : EnergyGrid or TimeGrid
+    """
+
+    kind: str
+    values: tuple
+    axis: np.ndarray
+    metric: str
+    delta: float
+    grid: object
+
+    @property
+    def axis_label(self) -> str:
+        return "log energy e" if self.kind == "wks" else "log t"
+
+    @property
+    def sigma(self):
+        return self.grid.sigma if isinstance(self.grid, EnergyGrid) else None
+
+    def band_columns(self, low: float | None = None, high: float | None = None) -> tuple[int, int]:
+        """Columns whose axis value lies in [low, high] (the whole axis by default).
+
+        At least one column is always returned (the nearest one to the band).
+        """
+        axis = self.axis
+        low = axis[0] if low is None else low
+        high = axis[-1] if high is None else high
+        if high < low:
+            low, high = high, low
+        inside = np.flatnonzero((axis >= low - 1e-12) & (axis <= high + 1e-12))
+        if inside.size == 0:
+            nearest = int(np.abs(axis - 0.5 * (low + high)).argmin())
+            return nearest, nearest + 1
+        return int(inside[0]), int(inside[-1]) + 1
+
+    def distances(self, source: int, vertex: int, band=None, values=None) -> list[np.ndarray]:
+        """Feature distance from ``vertex`` of mesh ``source`` to every vertex of every mesh.
+
+        Parameters
+        ----------
+        band : (start, stop) columns, optional
+        values : sequence of matrices, optional
+            Use these (for instance float32 copies) instead of ``self.values``.
+        """
+        values = self.values if values is None else values
+        query = values[source][vertex]
+        return [feature_distance(self.metric, query, v, self.delta, band) for v in values]
+
+    def matches(self, source: int, vertex: int, k: int, band=None, target: int | None = None):
+        """Best ``k`` matches of a vertex on ``target`` (the other mesh by default):
+        (indices nearest first, their distances)."""
+        if target is None:
+            target = 1 - source if len(self.values) > 1 else source
+        values = self.values
+        d = feature_distance(self.metric, values[source][vertex], values[target], self.delta, band)
+        best = best_matches(d, k)
+        return best, d[best]
+
+
+def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
+                        n_energies: int = N_ENERGIES, variance: float = VARIANCE) -> Descriptors:
+    """Descriptors of ``kind`` for all spectra on one shared grid.
+
+    Parameters
+    ----------
+    spectra : sequence of Spectrum
+    kind : {"wks", "hks", "shks"}
+    n_energies : int
+        Number of energies (WKS) or times (HKS).
+    variance : float
+        σ as a multiple of δ (WKS only).
+    """
+    spectra = list(spectra)
+    if kind == "wks":
+        grid = energy_grid(*spectra, n_energies=n_energies, variance=variance)
+        values = tuple(wks(s, grid) for s in spectra)
+        return Descriptors(kind, values, grid.energies, "wks", grid.delta, grid)
+    if kind in ("hks", "shks"):
+        grid = time_grid(*spectra, n_times=n_energies)
+        values = tuple(hks(s, grid, scaled=(kind == "shks")) for s in spectra)
+        return Descriptors(kind, values, grid.log_times, "l2", 1.0, grid)
+    raise ValueError(f"unknown descriptor kind {kind!r}; choose from {KINDS}")

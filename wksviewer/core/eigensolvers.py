@@ -1,0 +1,107 @@
+"""Solvers for the lowest eigenpairs of ``L φ = λ M φ`` (L sparse PSD, M diagonal positive).
+
+Every solver has the signature of :func:`eigsh_lowest` and returns eigenvalues ascending with
+M-orthonormal eigenvectors. :func:`solve_lowest` is the one entry point the rest of the
+package uses; ``solver="eigsh"`` is SciPy's plain shift-invert Lanczos, the reference.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .jobs import CancelFn, ProgressFn, check_cancel, no_progress
+
+__all__ = ["solve_lowest", "eigsh_lowest", "dense_lowest", "SOLVERS", "DENSE_LIMIT"]
+
+#: Below this many unknowns a dense generalized eigensolver is faster than any sparse one.
+DENSE_LIMIT = 1200
+#: Shift for shift-invert: slightly negative so L - σM is positive definite despite λ_0 = 0.
+SHIFT = -1e-8
+
+
+def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
+                 progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None):
+    """All eigenpairs of a small problem with LAPACK, the lowest ``k`` returned."""
+    progress = progress or no_progress
+    check_cancel(cancel)
+    progress(0.0, "dense eigensolver")
+    evals, evecs = scipy.linalg.eigh(stiffness.toarray(), np.diag(mass),
+                                     subset_by_index=[0, k - 1])
+    progress(1.0, "dense eigensolver")
+    return evals, evecs
+
+
+def eigsh_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
+                 progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None):
+    """SciPy's shift-invert ``eigsh`` (ARPACK), the reference path.
+
+    Progress is an estimate from the number of linear solves (ARPACK does not say how far it
+    is); cancel is checked before every solve.
+
+    Parameters
+    ----------
+    stiffness : (n, n) sparse, PSD
+    mass : (n,) float, positive
+    k : int, number of lowest eigenpairs (k < n)
+
+    Returns
+    -------
+    evals : (k,) float64 ascending
+    evecs : (n, k) float64, M-orthonormal
+    """
+    progress = progress or no_progress
+    n = stiffness.shape[0]
+    M = sp.diags(mass).tocsc()
+    progress(0.0, "factorizing")
+    lu = spla.splu((stiffness - SHIFT * M).tocsc())
+    ncv = min(n, max(2 * k + 1, 20))
+    expected = 2.0 * ncv
+    count = [0]
+
+    def solve(x):
+        check_cancel(cancel)
+        count[0] += 1
+        if count[0] % 10 == 0:
+            progress(min(0.99, count[0] / expected), f"Lanczos (eigsh), {count[0]} solves")
+        return lu.solve(np.asarray(x, dtype=np.float64).ravel())
+
+    OPinv = spla.LinearOperator((n, n), matvec=solve, dtype=np.float64)
+    evals, evecs = spla.eigsh(stiffness, k=k, M=M, sigma=SHIFT, which="LM", OPinv=OPinv, ncv=ncv)
+    order = np.argsort(evals)
+    progress(1.0, "eigsh done")
+    return evals[order], evecs[:, order]
+
+
+SOLVERS = {"eigsh": eigsh_lowest, "dense": dense_lowest}
+
+
+def solve_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int, solver: str = "auto",
+                 progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None):
+    """The ``k`` lowest eigenpairs of ``L φ = λ M φ``.
+
+    Parameters
+    ----------
+    solver : {"auto", "eigsh", "dense"}
+        ``"auto"`` picks the dense solver for small problems and the default sparse one
+        otherwise.
+
+    Returns
+    -------
+    evals : (k,) float64 ascending
+    evecs : (n, k) float64 with ``evecsᵀ M evecs = I``
+    solver : str, the solver that produced them
+    """
+    n = stiffness.shape[0]
+    if not 0 < k < n:
+        raise ValueError(f"need 0 < k < n, got k={k} for n={n}")
+    if solver == "auto":
+        solver = "dense" if n <= DENSE_LIMIT else "eigsh"
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; choose from {sorted(SOLVERS)}")
+    evals, evecs = SOLVERS[solver](stiffness, mass, k, progress=progress, cancel=cancel)
+    return np.asarray(evals, np.float64), np.asarray(evecs, np.float64), solver

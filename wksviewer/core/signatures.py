@@ -1,0 +1,178 @@
+"""Point signatures from a spectrum: the Wave Kernel Signature and the Heat Kernel Signature.
+
+Energy grid (paper Sec. 2.3), our reading of its circular definition: with
+``e_min = log E_1 + 2σ``, ``e_max = log E_N − 2σ``, ``δ = (e_max − e_min)/M`` and ``σ = vδ``
+(v = 7 in the paper), solving gives ``δ = (log E_N − log E_1)/(M + 4v)``. The interval
+[e_min, e_max] is cut into M cells of width δ and the energies are the cell centres, so
+eq. (11) integrated by the midpoint rule is ``Σ_e |…|·δ``.
+
+Two meshes are compared on one grid: log E_1 is the larger of their first non-zero
+log-eigenvalues and log E_N the smaller of their largest, so every energy is covered by both
+spectra.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .spectrum import Spectrum
+
+__all__ = ["EnergyGrid", "TimeGrid", "energy_grid", "time_grid", "wks", "wks_filters",
+           "hks", "hks_filters", "N_ENERGIES", "VARIANCE"]
+
+N_ENERGIES = 100
+VARIANCE = 7.0
+
+
+@dataclass(frozen=True)
+class EnergyGrid:
+    """The log-energy samples of the WKS.
+
+    Attributes
+    ----------
+    energies : (M,) float64
+        Log-energies e (cell centres), ascending.
+    sigma : float
+        Width of the log-normal energy filters, in log-energy units (σ = variance·δ).
+    delta : float
+        Spacing of the energies (the quadrature weight of eq. 11).
+    log_e1, log_en : float
+        The log of the first and last eigenvalues the grid was built from.
+    variance : float
+        σ as a multiple of δ.
+    """
+
+    energies: np.ndarray
+    sigma: float
+    delta: float
+    log_e1: float
+    log_en: float
+    variance: float
+
+    @property
+    def e_min(self) -> float:
+        return self.log_e1 + 2 * self.sigma
+
+    @property
+    def e_max(self) -> float:
+        return self.log_en - 2 * self.sigma
+
+    def __len__(self) -> int:
+        return int(self.energies.shape[0])
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    """Diffusion times of the HKS, log-spaced over [4 ln 10/λ_max, 4 ln 10/λ_1] (Sun et al.).
+
+    Attributes
+    ----------
+    times : (T,) float64, ascending (unit-area scale)
+    """
+
+    times: np.ndarray
+
+    @property
+    def log_times(self) -> np.ndarray:
+        return np.log(self.times)
+
+    def __len__(self) -> int:
+        return int(self.times.shape[0])
+
+
+def _common_range(spectra) -> tuple[float, float]:
+    if not spectra:
+        raise ValueError("need at least one spectrum")
+    first = max(float(s.evals[0]) for s in spectra)
+    last = min(float(s.evals[-1]) for s in spectra)
+    if not (first > 0 and last > first):
+        raise ValueError(f"the spectra share no eigenvalue range (first {first:g}, last {last:g})")
+    return first, last
+
+
+def energy_grid(*spectra: Spectrum, n_energies: int = N_ENERGIES,
+                variance: float = VARIANCE) -> EnergyGrid:
+    """The energy grid of Sec. 2.3, shared by all given spectra.
+
+    Parameters
+    ----------
+    *spectra : Spectrum
+        One or more spectra; the grid lies inside every one's eigenvalue range.
+    n_energies : int
+        M, the number of energies.
+    variance : float
+        σ as a multiple of δ.
+    """
+    if n_energies < 1:
+        raise ValueError(f"n_energies must be at least 1, got {n_energies}")
+    if variance <= 0:
+        raise ValueError(f"variance must be positive, got {variance}")
+    first, last = _common_range(spectra)
+    log_e1, log_en = np.log(first), np.log(last)
+    delta = (log_en - log_e1) / (n_energies + 4 * variance)
+    sigma = variance * delta
+    e_min = log_e1 + 2 * sigma
+    energies = e_min + delta * (np.arange(n_energies) + 0.5)
+    return EnergyGrid(energies, float(sigma), float(delta), float(log_e1), float(log_en),
+                      float(variance))
+
+
+def wks_filters(evals: np.ndarray, grid: EnergyGrid) -> np.ndarray:
+    """Normalized log-normal filters ``C_e · exp(−(e − log E_k)²/2σ²)``.
+
+    Returns
+    -------
+    (k, M) float64
+        Column e sums to 1 over k (that is C_e). Entries below 1e-30 of the column's largest
+        are set to zero: they are numerically nothing and, as subnormals, slow BLAS badly.
+    """
+    log_evals = np.log(np.asarray(evals, np.float64))
+    exponent = -((grid.energies[None, :] - log_evals[:, None]) ** 2) / (2 * grid.sigma ** 2)
+    exponent -= exponent.max(axis=0, keepdims=True)  # stable normalization
+    filters = np.exp(exponent)
+    filters[filters < 1e-30] = 0.0
+    return filters / filters.sum(axis=0, keepdims=True)
+
+
+def wks(spectrum: Spectrum, grid: EnergyGrid) -> np.ndarray:
+    """Wave Kernel Signature, eq. (10).
+
+    Returns
+    -------
+    (n, M) float64
+        ``WKS(x, e) = C_e Σ_k φ_k(x)² exp(−(e − log E_k)²/2σ²)``. With M-orthonormal φ,
+        ``Σ_x M_xx WKS(x, e) = 1`` for every e.
+    """
+    return (spectrum.evecs ** 2) @ wks_filters(spectrum.evals, grid)
+
+
+def time_grid(*spectra: Spectrum, n_times: int = N_ENERGIES) -> TimeGrid:
+    """Sun et al.'s time range, shared by all given spectra (λ_1 the largest first
+    eigenvalue, λ_max the smallest last one)."""
+    first, last = _common_range(spectra)
+    times = np.geomspace(4 * np.log(10) / last, 4 * np.log(10) / first, n_times)
+    return TimeGrid(times)
+
+
+def hks_filters(evals: np.ndarray, grid: TimeGrid, scaled: bool = False) -> np.ndarray:
+    """Low-pass filters ``exp(−λ_k t)``, (k, T); ``scaled`` divides each column by the heat
+    trace ``Σ_k exp(−λ_k t)``."""
+    filters = np.exp(-np.outer(np.asarray(evals, np.float64), grid.times))
+    if scaled:
+        filters = filters / filters.sum(axis=0, keepdims=True)
+    return filters
+
+
+def hks(spectrum: Spectrum, grid: TimeGrid, scaled: bool = False) -> np.ndarray:
+    """Heat Kernel Signature, eqs. (2–3), over the non-zero eigenpairs.
+
+    Returns
+    -------
+    (n, T) float64
+        ``HKS(x, t) = Σ_k exp(−λ_k t) φ_k(x)²``. The constant mode (λ = 0) is left out: it adds
+        the same 1/area to every vertex. With ``scaled=True`` each column is divided by the
+        heat trace ``Σ_k exp(−λ_k t)`` (Sun et al.'s scaling), so ``Σ_x M_xx HKS(x, t) = 1``.
+    """
+    return (spectrum.evecs ** 2) @ hks_filters(spectrum.evals, grid, scaled)
