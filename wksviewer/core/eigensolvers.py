@@ -26,14 +26,23 @@ SHIFT = -1e-8
 
 def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                  progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None):
-    """All eigenpairs of a small problem with LAPACK, the lowest ``k`` returned."""
+    """The lowest ``k`` eigenpairs of a small problem with LAPACK.
+
+    M is diagonal, so the problem is made standard, ``M^-½ L M^-½ u = λ u`` with
+    ``φ = M^-½ u``, which is cheaper and better conditioned than the generalized driver.
+    One BLAS thread: at this size threads only contend.
+    """
+    from threadpoolctl import threadpool_limits
+
     progress = progress or no_progress
     check_cancel(cancel)
     progress(0.0, "dense eigensolver")
-    evals, evecs = scipy.linalg.eigh(stiffness.toarray(), np.diag(mass),
-                                     subset_by_index=[0, k - 1])
+    scale = 1.0 / np.sqrt(mass)
+    matrix = stiffness.toarray() * scale[:, None] * scale[None, :]
+    with threadpool_limits(1):
+        evals, vectors = scipy.linalg.eigh(matrix, subset_by_index=[0, k - 1], driver="evr")
     progress(1.0, "dense eigensolver")
-    return evals, evecs
+    return evals, vectors * scale[:, None]
 
 
 def eigsh_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
