@@ -1,0 +1,74 @@
+"""Eq. (11), L2, best-k matches: hand-computed values and self-matching."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wksviewer.core import best_matches, compute_descriptors, compute_spectrum, l2_distance, wks_distance
+from wksviewer.core import distance as distance_module
+
+from .shapes import bumpy_ellipsoid
+
+
+def test_wks_distance_by_hand():
+    query = np.array([1.0, 2.0, 0.0, 4.0])
+    others = np.array([[1.0, 2.0, 0.0, 4.0],   # itself
+                       [3.0, 2.0, 0.0, 0.0],   # |−2/4| + 0 + (0/0 → 0) + |4/4|
+                       [0.0, 0.0, 1.0, 4.0]])  # 1 + 1 + 1 + 0
+    d = wks_distance(query, others, delta=0.5)
+    np.testing.assert_allclose(d, [0.0, 0.75, 1.5])
+    # a band of columns 1..2 only
+    np.testing.assert_allclose(wks_distance(query, others, 0.5, band=(1, 3)), [0, 0, 1.0])
+
+
+def test_l2_by_hand():
+    query = np.array([0.0, 3.0, 4.0])
+    others = np.array([[0.0, 0.0, 0.0], [0.0, 3.0, 4.0]])
+    np.testing.assert_allclose(l2_distance(query, others), [5.0, 0.0])
+    np.testing.assert_allclose(l2_distance(query, others, band=slice(0, 2)), [3.0, 0.0])
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_numba_and_numpy_agree(dtype, monkeypatch):
+    rng = np.random.default_rng(0)
+    values = rng.random((500, 30)).astype(dtype)
+    values[:, 5] = 0
+    fast = wks_distance(values[3], values, 0.1, band=(2, 20))
+    fast_l2 = l2_distance(values[3], values, band=(2, 20))
+    monkeypatch.setattr(distance_module, "HAVE_NUMBA", False)
+    slow = wks_distance(values[3], values, 0.1, band=(2, 20))
+    slow_l2 = l2_distance(values[3], values, band=(2, 20))
+    np.testing.assert_allclose(fast, slow, rtol=1e-5)
+    np.testing.assert_allclose(fast_l2, slow_l2, rtol=1e-5)
+
+
+def test_best_matches_sorted_and_partial():
+    d = np.array([5.0, 1.0, np.nan, 0.5, 3.0, 1.0])
+    np.testing.assert_array_equal(best_matches(d, 3), [3, 1, 5])
+    np.testing.assert_array_equal(best_matches(d, 10), [3, 1, 5, 4, 0, 2])
+    assert best_matches(d, 0).size == 0
+
+
+@pytest.mark.parametrize("kind", ["wks", "hks", "shks"])
+def test_best_match_on_own_mesh_is_itself(kind):
+    spectrum = compute_spectrum(bumpy_ellipsoid(3), 50, cache=False)
+    descriptors = compute_descriptors([spectrum], kind)
+    rng = np.random.default_rng(1)
+    for vertex in rng.choice(spectrum.n_vertices, 20, replace=False):
+        best, distances = descriptors.matches(0, int(vertex), 5)
+        assert best[0] == vertex and distances[0] == 0.0
+        assert (np.diff(distances) >= 0).all()
+
+
+def test_band_columns():
+    spectrum = compute_spectrum(bumpy_ellipsoid(3), 50, cache=False)
+    descriptors = compute_descriptors([spectrum], "wks")
+    axis = descriptors.axis
+    assert descriptors.band_columns() == (0, 100)
+    start, stop = descriptors.band_columns(axis[10], axis[19])
+    assert (start, stop) == (10, 20)
+    # a band narrower than one step still has a column
+    middle = 0.5 * (axis[40] + axis[41])
+    start, stop = descriptors.band_columns(middle, middle)
+    assert stop - start == 1

@@ -1,0 +1,91 @@
+"""WKS and HKS: the paper's grid, the mass identity, invariances, the shared grid."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, hks, time_grid, wks
+from wksviewer.core.signatures import wks_filters
+
+from .shapes import bumpy_ellipsoid, rotation
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return bumpy_ellipsoid(4)
+
+
+@pytest.fixture(scope="module")
+def spectrum(mesh):
+    return compute_spectrum(mesh, 60, cache=False)
+
+
+def test_grid_follows_the_papers_rule(spectrum):
+    grid = energy_grid(spectrum, n_energies=100, variance=7)
+    log_e1, log_en = np.log(spectrum.evals[0]), np.log(spectrum.evals[-1])
+    assert len(grid) == 100
+    assert np.isclose(grid.sigma, 7 * grid.delta)
+    # e_min = log E_1 + 2σ, e_max = log E_N − 2σ, δ = (e_max − e_min)/M
+    assert np.isclose(grid.e_min, log_e1 + 2 * grid.sigma)
+    assert np.isclose(grid.e_max, log_en - 2 * grid.sigma)
+    assert np.isclose(grid.delta, (grid.e_max - grid.e_min) / 100)
+    # energies are the centres of the M cells of [e_min, e_max]
+    np.testing.assert_allclose(np.diff(grid.energies), grid.delta)
+    assert np.isclose(grid.energies[0] - grid.delta / 2, grid.e_min)
+    assert np.isclose(grid.energies[-1] + grid.delta / 2, grid.e_max)
+
+
+def test_shared_grid_lies_inside_both_spectra(spectrum):
+    other = compute_spectrum(bumpy_ellipsoid(4, seed=3), 40, cache=False)
+    grid = energy_grid(spectrum, other)
+    assert np.isclose(grid.log_e1, np.log(max(spectrum.evals[0], other.evals[0])))
+    assert np.isclose(grid.log_en, np.log(min(spectrum.evals[-1], other.evals[-1])))
+    pair = compute_descriptors([spectrum, other], "wks")
+    assert pair.values[0].shape[1] == pair.values[1].shape[1] == 100
+    np.testing.assert_array_equal(pair.axis, grid.energies)
+
+
+def test_wks_mass_identity(spectrum):
+    values = wks(spectrum, energy_grid(spectrum))
+    np.testing.assert_allclose(spectrum.mass @ values, 1.0, rtol=1e-10)
+    assert (values >= 0).all()
+
+
+def test_wks_matches_equation_10_written_out(spectrum):
+    grid = energy_grid(spectrum, n_energies=20, variance=5)
+    e = grid.energies[7]
+    g = np.exp(-(e - np.log(spectrum.evals)) ** 2 / (2 * grid.sigma ** 2))
+    direct = (spectrum.evecs ** 2 @ g) / g.sum()
+    np.testing.assert_allclose(wks(spectrum, grid)[:, 7], direct, rtol=1e-10)
+    np.testing.assert_allclose(wks_filters(spectrum.evals, grid).sum(axis=0), 1.0)
+
+
+def test_hks_and_scaled_hks(spectrum):
+    grid = time_grid(spectrum)
+    assert np.isclose(grid.times[0], 4 * np.log(10) / spectrum.evals[-1])
+    assert np.isclose(grid.times[-1], 4 * np.log(10) / spectrum.evals[0])
+    raw = hks(spectrum, grid)
+    t = grid.times[10]
+    np.testing.assert_allclose(raw[:, 10], spectrum.evecs ** 2 @ np.exp(-spectrum.evals * t))
+    scaled = hks(spectrum, grid, scaled=True)
+    np.testing.assert_allclose(spectrum.mass @ scaled, 1.0, rtol=1e-10)
+
+
+@pytest.mark.parametrize("kind", ["wks", "hks", "shks"])
+def test_invariant_under_rotation_translation_and_scale(mesh, spectrum, kind):
+    moved = mesh.with_vertices(2.5 * mesh.vertices @ rotation(4).T + [3.0, -1.0, 7.0])
+    spectrum_moved = compute_spectrum(moved, 60, cache=False)
+    np.testing.assert_allclose(spectrum_moved.evals, spectrum.evals, rtol=1e-9)
+    a = compute_descriptors([spectrum], kind).values[0]
+    b = compute_descriptors([spectrum_moved], kind).values[0]
+    np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-6 * np.abs(a).max())
+
+
+def test_bad_grid_arguments(spectrum):
+    with pytest.raises(ValueError, match="variance"):
+        energy_grid(spectrum, variance=0)
+    with pytest.raises(ValueError, match="n_energies"):
+        energy_grid(spectrum, n_energies=0)
+    with pytest.raises(ValueError, match="unknown descriptor"):
+        compute_descriptors([spectrum], "xyz")

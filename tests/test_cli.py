@@ -1,0 +1,75 @@
+"""The command line: descriptors export, one-line errors, exit codes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from wksviewer.cli import main
+from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh
+
+from .core.shapes import bumpy_ellipsoid
+
+
+@pytest.fixture
+def pair(tmp_path):
+    a = tmp_path / "a.obj"
+    b = tmp_path / "b.ply"
+    for path, seed in ((a, 0), (b, 2)):
+        mesh = bumpy_ellipsoid(3, seed=seed)
+        trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(path)
+    return a, b
+
+
+def test_descriptors_two_meshes(pair, tmp_path, capsys):
+    out = tmp_path / "out.npz"
+    assert main(["descriptors", str(pair[0]), str(pair[1]), "-o", str(out), "--k", "40",
+                 "--energies", "50", "--variance", "6"]) == 0
+    spectra = [compute_spectrum(load_mesh(p), 40) for p in pair]
+    expected = compute_descriptors(spectra, "wks", 50, 6)
+    with np.load(out, allow_pickle=False) as data:
+        assert data["A"].shape == (642, 50) and data["B"].shape == (642, 50)
+        assert data["energies"].shape == (50,)
+        np.testing.assert_allclose(data["A"], expected.values[0])
+        np.testing.assert_allclose(data["B"], expected.values[1])
+        np.testing.assert_allclose(data["energies"], expected.grid.energies)
+        assert np.isclose(data["sigma"], expected.grid.sigma)
+        np.testing.assert_allclose(data["evals_A"], spectra[0].evals)
+        np.testing.assert_allclose(data["evals_B"], spectra[1].evals)
+    assert "spectrum a.obj" in capsys.readouterr().err  # the progress bar
+
+
+def test_descriptors_one_mesh_hks(pair, tmp_path):
+    out = tmp_path / "hks.npz"
+    assert main(["descriptors", str(pair[0]), "-o", str(out), "--kind", "hks", "--k", "30"]) == 0
+    with np.load(out) as data:
+        assert "B" not in data and data["A"].shape == (642, 100)
+        assert data["times"].shape == (100,)
+
+
+def test_bad_mesh_is_one_line_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+    assert main(["descriptors", str(bad), "-o", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"wksviewer: error: {bad}: a face uses vertex index 8, but the file has only "
+                   "3 vertices (valid indices are 0..2)"]
+
+
+def test_missing_file_exit_2_in_a_real_process(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "wksviewer.cli", "descriptors",
+                             str(tmp_path / "none.ply"), "-o", str(tmp_path / "o.npz")],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr.strip() == f"wksviewer: error: {tmp_path / 'none.ply'}: no such file"
+    assert "Traceback" not in result.stderr
+
+
+def test_bad_arguments(pair, tmp_path, capsys):
+    assert main(["descriptors", str(pair[0]), "-o", str(tmp_path / "nodir" / "x.npz")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["descriptors", str(pair[0]), "-o", str(tmp_path / "x.npz"), "--k", "0"]) == 2
