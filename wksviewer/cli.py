@@ -170,7 +170,7 @@ def _run_view(args) -> int:
 # ---------------------------------------------------------------------------- main
 
 #: Sub-command registrars; each adds a parser whose defaults carry ``run``.
-COMMANDS = [_add_descriptors]
+COMMANDS = [_add_descriptors, __import__("wksviewer.eval_cli", fromlist=["add_eval"]).add_eval]
 
 
 def _parser() -> argparse.ArgumentParser:

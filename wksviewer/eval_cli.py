@@ -1,0 +1,135 @@
+"""The ``wksviewer eval`` sub-command: hit-rate curves (paper Fig. 8) and geodesic errors.
+
+::
+
+    wksviewer eval A.obj B.obj [--gt identity|FILE] [--descriptors wks,hks,shks]
+                   [--refs fps:100|random:1000|all] [--geodesic heat|graph|none]
+                   [--plot curve.png] [--csv curve.csv]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+__all__ = ["add_eval"]
+
+
+def add_eval(sub) -> None:
+    p = sub.add_parser(
+        "eval", help="hit rate of WKS/HKS matches against a ground truth (paper Fig. 8)",
+        description="For reference points on A, rank every vertex of B by feature distance and "
+        "report the hit rate (share of reference points whose true correspondent is among the k "
+        "best matches) against 100·k/N_B, as in the paper's Fig. 8, and the Princeton protocol "
+        "(share of best matches whose geodesic error / √area is at most a threshold, Kim et al. "
+        "2011). Prints a summary table; --plot and --csv write the curves.")
+    p.add_argument("mesh_a", metavar="A", help="mesh with the reference points")
+    p.add_argument("mesh_b", metavar="B", help="mesh searched for matches")
+    p.add_argument("--gt", default="identity", metavar="identity|FILE",
+                   help="ground truth: 'identity' (vertex i ↔ vertex i; needs equal vertex "
+                   "counts, the default) or a text file with one integer per line: line j is "
+                   "the vertex of A that vertex j of B corresponds to, -1 for none")
+    p.add_argument("--descriptors", default="wks,hks,shks", metavar="LIST",
+                   help="comma-separated kinds among wks, hks, shks (default all three)")
+    p.add_argument("--refs", default="fps:100", metavar="fps:N|random:N|all",
+                   help="reference points on A: farthest-point sampling in each descriptor's "
+                   "feature space (default fps:100), N random vertices, or all vertices")
+    p.add_argument("--seed", type=int, default=0, help="seed of --refs random (default 0)")
+    p.add_argument("--geodesic", choices=("heat", "graph", "none"), default="heat",
+                   help="geodesics for the Princeton errors: heat method (potpourri3d, default), "
+                   "exact shortest paths on the edge graph, or none")
+    p.add_argument("--max-percent", type=float, default=5.0,
+                   help="the hit-rate curve runs up to this 100·k/N (default 5)")
+    p.add_argument("--plot", metavar="PNG", help="write the curves as an image")
+    p.add_argument("--csv", metavar="CSV", help="write the curves as a table "
+                   "(measure, descriptor, k, x, value)")
+    p.add_argument("--k", type=int, default=300, help="number of eigenpairs (default 300)")
+    p.add_argument("--energies", type=int, default=100,
+                   help="number of energies or times (default 100)")
+    p.add_argument("--variance", type=float, default=7.0,
+                   help="σ as a multiple of the energy step δ (default 7)")
+    p.add_argument("--laplacian", choices=("auto", "cotan", "robust"), default="auto")
+    p.add_argument("--solver", default="auto", help="eigensolver (default auto)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="do not read or write the spectrum cache")
+    p.set_defaults(run=run_eval)
+
+
+def _writable(path: str | None, option: str) -> Path | None:
+    from .cli import CommandError
+
+    if path is None:
+        return None
+    path = Path(path)
+    if not path.parent.exists():
+        raise CommandError(f"{path}: the folder {path.parent} does not exist ({option})")
+    return path
+
+
+def run_eval(args) -> int:
+    # cli.py imports this module to register the command, so cli is imported here, late
+    from .cli import CommandError, TextProgress, load_spectra
+    from .core.descriptors import KINDS
+    from .core.evaluate import (Correspondence, GroundTruthError, evaluate_pair, parse_references,
+                                plot_evaluation, write_csv)
+    from .core.mesh import load_mesh
+
+    kinds = [k.strip().lower() for k in args.descriptors.split(",") if k.strip()]
+    bad = [k for k in kinds if k not in KINDS]
+    if bad or not kinds:
+        raise CommandError(f"--descriptors: unknown kind {', '.join(bad) or '(none)'}; choose "
+                           f"from {', '.join(KINDS)}")
+    kinds = list(dict.fromkeys(kinds))
+    try:
+        refs = parse_references(args.refs)
+    except ValueError as exc:
+        raise CommandError(f"--refs: {exc}") from None
+    for name, value in (("--k", args.k), ("--energies", args.energies)):
+        if value < 1:
+            raise CommandError(f"{name} must be at least 1, got {value}")
+    if args.variance <= 0:
+        raise CommandError(f"--variance must be positive, got {args.variance}")
+    if not args.max_percent > 0:
+        raise CommandError(f"--max-percent must be positive, got {args.max_percent}")
+    plot = _writable(args.plot, "--plot")
+    table = _writable(args.csv, "--csv")
+
+    # read the ground truth before the (slow) spectra, so a bad file fails at once
+    mesh_a, mesh_b = load_mesh(args.mesh_a), load_mesh(args.mesh_b)
+    try:
+        if args.gt == "identity":
+            truth = Correspondence.identity(mesh_a.n_vertices, mesh_b.n_vertices)
+        else:
+            truth = Correspondence.read(args.gt, mesh_a.n_vertices, mesh_b.n_vertices)
+    except GroundTruthError as exc:
+        where = "" if str(exc).startswith(str(args.gt)) else f"{args.mesh_a}, {args.mesh_b}: "
+        raise CommandError(f"{where}{exc}") from None
+
+    _, (spectrum_a, spectrum_b) = load_spectra([args.mesh_a, args.mesh_b], args.k,
+                                               args.laplacian, args.solver,
+                                               cache=not args.no_cache)
+    bar = TextProgress("eval")
+    try:
+        evaluation = evaluate_pair(mesh_a, mesh_b, spectrum_a, spectrum_b, truth, kinds, refs,
+                                   geodesic=None if args.geodesic == "none" else args.geodesic,
+                                   seed=args.seed, max_percent=args.max_percent,
+                                   n_energies=args.energies, variance=args.variance, progress=bar)
+    except GroundTruthError as exc:
+        raise CommandError(f"{args.gt}: {exc}") from None
+    except ValueError as exc:
+        raise CommandError(f"{args.mesh_a}: {exc}") from None
+    bar.done()
+    print(evaluation.summary())
+    if table is not None:
+        try:
+            write_csv(evaluation, table)
+        except OSError as exc:
+            raise CommandError(f"{table}: cannot write ({exc.strerror or exc})") from None
+        print(f"wrote {table}", file=sys.stderr)
+    if plot is not None:
+        try:
+            plot_evaluation(evaluation, plot)
+        except OSError as exc:
+            raise CommandError(f"{plot}: cannot write ({exc.strerror or exc})") from None
+        print(f"wrote {plot}", file=sys.stderr)
+    return 0
