@@ -97,9 +97,8 @@ def load_spectra(paths, k, laplacian="auto", solver="auto", cache=True, quiet=Fa
         except ValueError as exc:
             raise CommandError(f"{path}: {exc}") from None
         bar.done(f"{spectrum.k} eigenpairs")
-        if not quiet and spectrum.n_components > 1:
-            print(f"wksviewer: {path}: {spectrum.n_components} connected components",
-                  file=sys.stderr)
+        if not quiet:
+            print(f"wksviewer: {path}: {spectrum.describe()}", file=sys.stderr)
         meshes.append(mesh)
         spectra.append(spectrum)
     return meshes, spectra
