@@ -169,7 +169,8 @@ def _run_view(args) -> int:
 # ---------------------------------------------------------------------------- main
 
 #: Sub-command registrars; each adds a parser whose defaults carry ``run``.
-COMMANDS = [_add_descriptors, __import__("wksviewer.eval_cli", fromlist=["add_eval"]).add_eval]
+COMMANDS = [_add_descriptors, __import__("wksviewer.eval_cli", fromlist=["add_eval"]).add_eval,
+            __import__("wksviewer.perturb_cli", fromlist=["add_perturb"]).add_perturb]
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -1,0 +1,116 @@
+"""``wksviewer perturb``: make a SHREC 2010-style perturbed copy of a mesh with its ground truth.
+
+::
+
+    wksviewer perturb IN --kind holes --strength 3 --seed 0 -o OUT.ply
+    wksviewer perturb --kind list
+
+writes ``OUT.ply`` (vertex order = the map's order) and ``OUT.gt.txt``: one line per vertex of
+OUT, the index of the vertex of IN it came from, or −1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import textwrap
+from pathlib import Path
+
+__all__ = ["add_perturb", "run_perturb", "kinds_text"]
+
+
+def kinds_text() -> str:
+    """The kinds, what they do and what their five strengths mean, for ``--kind list``."""
+    from .core.perturb import KINDS
+
+    rows = []
+    indent = " " * 14
+    for kind in KINDS.values():
+        rows.append(textwrap.fill(kind.meaning, 88, initial_indent=f"  {kind.name:<11s} ",
+                                  subsequent_indent=indent))
+        if kind.function is not None:
+            rows.append(textwrap.fill(f"strengths 1–5: {kind.levels}", 88,
+                                      initial_indent=indent, subsequent_indent=indent))
+    return "\n".join(rows)
+
+
+def add_perturb(sub) -> None:
+    """Register the ``perturb`` sub-command (an entry of ``cli.COMMANDS``)."""
+    from .core.perturb import KINDS
+
+    p = sub.add_parser(
+        "perturb", help="make a perturbed copy of a mesh (SHREC 2010 kinds) with its ground truth",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Apply one of SHREC 2010's transformation classes at strength 1 (mild) to 5 "
+        "(strong). Writes OUT (its vertex order is the map's order) and OUT.gt.txt beside it: "
+        "one line per vertex of OUT, the index of the vertex of IN it came from (-1: none).",
+        epilog="kinds:\n" + kinds_text() + "\n\n" + textwrap.fill(
+            "isometry is not a transformation this command makes: open another pose of the same "
+            "shape (same vertex order), whose correspondence is the identity.", 88))
+    p.add_argument("mesh", nargs="?", metavar="IN", help="the source mesh")
+    p.add_argument("--kind", required=True, metavar="KIND",
+                   help=f"one of {', '.join(k for k in KINDS if KINDS[k].function)}; "
+                   "'list' prints them with their meaning")
+    p.add_argument("--strength", type=int, default=3, metavar="1-5",
+                   help="1 (mildest) to 5 (strongest), default 3")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="output mesh (.ply, .obj or .off); the map goes to OUT.gt.txt")
+    p.set_defaults(run=run_perturb)
+
+
+def run_perturb(args) -> int:
+    from .cli import CommandError, TextProgress
+    from .core import load_mesh
+    from .core.perturb import (KINDS, MESH_FORMATS, PerturbError, ground_truth_path, perturb,
+                               write_ground_truth, write_mesh)
+
+    if args.kind == "list":
+        print(kinds_text())
+        return 0
+    if args.kind not in KINDS:
+        raise CommandError(f"--kind {args.kind}: unknown; choose from "
+                           f"{', '.join(KINDS)} (or 'list')")
+    kind = KINDS[args.kind]
+    if kind.function is None:
+        raise CommandError(f"--kind {args.kind}: {kind.meaning}")
+    if args.mesh is None:
+        raise CommandError("give the source mesh IN")
+    if args.output is None:
+        raise CommandError("give the output mesh with -o OUT.ply")
+    if args.strength not in (1, 2, 3, 4, 5):
+        raise CommandError(f"--strength must be 1, 2, 3, 4 or 5, got {args.strength}")
+    if args.seed < 0:
+        raise CommandError(f"--seed must be non-negative, got {args.seed}")
+    output = Path(args.output)
+    if output.suffix.lower() not in MESH_FORMATS:
+        what = output.suffix or "a file without an extension"
+        raise CommandError(f"{output}: cannot write {what}; use {', '.join(MESH_FORMATS)}")
+    if not output.parent.exists():
+        raise CommandError(f"{output}: the folder {output.parent} does not exist")
+    truth_path = ground_truth_path(output)
+    if Path(args.mesh).resolve() == output.resolve():
+        raise CommandError(f"{output}: would overwrite the source mesh")
+
+    mesh = load_mesh(args.mesh)
+    for note in mesh.notes:
+        print(f"wksviewer: {args.mesh}: {note}", file=sys.stderr)
+    bar = TextProgress(f"{args.kind} {args.strength}")
+    try:
+        result = perturb(mesh, args.kind, args.strength, args.seed, progress=bar)
+    except PerturbError as exc:
+        raise CommandError(str(exc)) from None
+    bar.done(result.summary)
+    try:
+        write_mesh(output, result.mesh)
+    except OSError as exc:
+        raise CommandError(f"{output}: cannot write ({exc.strerror or exc})") from None
+    try:
+        write_ground_truth(truth_path, result.ground_truth)
+    except OSError as exc:
+        raise CommandError(f"{truth_path}: cannot write ({exc.strerror or exc})") from None
+    mapped = int((result.ground_truth >= 0).sum())
+    print(f"wrote {output}: {result.mesh.n_vertices} vertices, {result.mesh.n_faces} faces; "
+          f"{truth_path}: {mapped} of {result.mesh.n_vertices} vertices mapped to {args.mesh}",
+          file=sys.stderr)
+    return 0
