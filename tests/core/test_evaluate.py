@@ -283,3 +283,22 @@ def test_eval_command_rejects_bad_options(tmp_path, capsys):
     assert "--refs" in capsys.readouterr().err
     assert main(["eval", str(a), str(a), "--plot", str(tmp_path / "nope" / "x.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_parallel_kernel_agrees_with_plain_numpy(monkeypatch):
+    import wksviewer.core.evaluate as evaluate
+
+    assert evaluate.HAVE_NUMBA  # numba is a dependency: the two paths must both run here
+    rng = np.random.default_rng(8)
+    values_a = rng.integers(1, 4, size=(40, 3)).astype(float)  # positive, with ties
+    values_b = rng.integers(1, 4, size=(90, 3)).astype(float)
+    truth = Correspondence(rng.integers(-1, 40, size=90), 40)
+    refs = np.flatnonzero(truth.has_target)
+    usable = rng.random(90) > 0.1
+    fast = [match_ranks(values_a, values_b, refs, truth, m, 0.3, usable_b=usable)
+            for m in ("wks", "l2")]
+    monkeypatch.setattr(evaluate, "HAVE_NUMBA", False)
+    plain = [match_ranks(values_a, values_b, refs, truth, m, 0.3, usable_b=usable)
+             for m in ("wks", "l2")]
+    for (r1, b1), (r2, b2) in zip(fast, plain):
+        assert (r1 == r2).all() and (b1 == b2).all()

@@ -28,7 +28,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .descriptors import KIND_NAMES, KINDS, compute_descriptors
-from .distance import feature_distance
+from .distance import band_slice, feature_distance
 from .geodesic import GEODESIC_NAMES, GeodesicSolver
 from .jobs import CancelFn, ProgressFn, check_cancel, sub_progress
 from .matching import farthest_point_features
@@ -191,6 +191,61 @@ def choose_references(spec: ReferenceSpec, values_a: Optional[np.ndarray], candi
     raise ValueError(f"unknown reference mode {spec.mode!r}")
 
 
+try:  # numba is a dependency; without it the loop below runs one reference at a time
+    import numba
+
+    @numba.njit(inline="always")
+    def _distance(query, row, is_wks, start, stop, delta):
+        # the same arithmetic, in the same order, as the kernels of distance.py
+        total = 0.0
+        if is_wks:
+            for j in range(start, stop):
+                a = query[j]
+                b = row[j]
+                s = a + b
+                if s > 0:
+                    total += abs(a - b) / s
+            return total * delta
+        for j in range(start, stop):
+            d = query[j] - row[j]
+            total += d * d
+        return np.sqrt(total)
+
+    @numba.njit(parallel=True, cache=True)
+    def _rank_kernel(values_a, values_b, references, target_start, targets, usable, is_wks,
+                     start, stop, delta, ranks, best):
+        n = values_b.shape[0]
+        for r in numba.prange(references.shape[0]):
+            query = values_a[references[r]]
+            # the true counterpart that comes first in (distance, index) order
+            dt = np.inf
+            t = n
+            for p in range(target_start[r], target_start[r + 1]):
+                j = targets[p]
+                d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
+                    else np.inf
+                if d < dt or (d == dt and j < t):
+                    dt = d
+                    t = j
+            ahead = 0
+            nearest = np.inf
+            nearest_index = 0
+            for j in range(n):
+                d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
+                    else np.inf
+                if d < dt or (d == dt and j < t):
+                    ahead += 1
+                if d < nearest:
+                    nearest = d
+                    nearest_index = j
+            ranks[r] = ahead
+            best[r] = nearest_index
+
+    HAVE_NUMBA = True
+except Exception:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
+
+
 def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarray,
                 truth: Correspondence, metric: str = "wks", delta: float = 1.0, band=None,
                 usable_b: Optional[np.ndarray] = None, progress: Optional[ProgressFn] = None,
@@ -213,31 +268,48 @@ def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarr
     -------
     ranks : (r,) int64
         0 when the true correspondent is the best match; the number of vertices of B ahead of
-        it otherwise (ties ordered by index).
+        it otherwise (ties ordered by index, as in
+        :func:`~wksviewer.core.distance.best_matches`).
     best : (r,) int64
         The best match on B of each reference point.
     """
-    references = np.asarray(references, np.int64)
-    n_b = np.asarray(values_b).shape[0]
-    index = np.arange(n_b)
+    if metric not in ("wks", "l2"):
+        raise ValueError(f"unknown metric {metric!r}")
+    references = np.asarray(references, np.int64).ravel()
+    values_a = np.ascontiguousarray(values_a, np.float64)
+    values_b = np.ascontiguousarray(values_b, np.float64)
+    n_b = values_b.shape[0]
+    usable = np.ones(n_b, bool) if usable_b is None else np.asarray(usable_b, bool)
+    lists = [truth.targets(int(a)) for a in references]
+    for a, found in zip(references, lists):
+        if found.size == 0:
+            raise ValueError(f"reference vertex {a} has no counterpart on B")
     ranks = np.empty(references.shape[0], np.int64)
     best = np.empty(references.shape[0], np.int64)
-    for row, a in enumerate(references):
-        if row % 32 == 0:
-            check_cancel(cancel)
-            if progress:
-                progress(row / max(references.shape[0], 1), "matching reference points")
-        d = feature_distance(metric, values_a[a], values_b, delta, band)
-        if usable_b is not None:
-            d[~usable_b] = np.inf
-        targets = truth.targets(int(a))
-        if targets.size == 0:
-            raise ValueError(f"reference vertex {a} has no counterpart on B")
-        # the counterpart that comes first in the sorted list defines the rank
-        t = targets[np.lexsort((targets, d[targets]))[0]]
-        dt = d[t]
-        ranks[row] = np.count_nonzero(d < dt) + np.count_nonzero((d == dt) & (index < t))
-        best[row] = int(np.argmin(d))  # argmin takes the lowest index among ties
+    start, stop = band_slice(values_b.shape[1], band)
+    # blocks keep progress and cancel responsive; each block runs in parallel
+    block = 64
+    for first in range(0, references.shape[0], block):
+        check_cancel(cancel)
+        if progress:
+            progress(first / max(references.shape[0], 1), "matching reference points")
+        chunk = slice(first, first + block)
+        if HAVE_NUMBA:
+            found = lists[chunk]
+            target_start = np.concatenate([[0], np.cumsum([f.size for f in found])]).astype(np.int64)
+            _rank_kernel(values_a, values_b, references[chunk], target_start,
+                         np.concatenate(found).astype(np.int64), usable, metric == "wks",
+                         start, stop, float(delta), ranks[chunk], best[chunk])
+            continue
+        index = np.arange(n_b)
+        for row in range(first, min(first + block, references.shape[0])):
+            d = feature_distance(metric, values_a[references[row]], values_b, delta, band)
+            d[~usable] = np.inf
+            targets = lists[row]
+            t = targets[np.lexsort((targets, d[targets]))[0]]
+            dt = d[t]
+            ranks[row] = np.count_nonzero(d < dt) + np.count_nonzero((d == dt) & (index < t))
+            best[row] = int(np.argmin(d))  # argmin takes the lowest index among ties
     if progress:
         progress(1.0, "matching reference points")
     return ranks, best
@@ -274,10 +346,11 @@ def hit_rate_curve(ranks: np.ndarray, n_target: int,
 
 def princeton_curve(errors: np.ndarray,
                     thresholds: np.ndarray = PRINCETON_THRESHOLDS) -> np.ndarray:
-    """Share (0..1) of errors at or below each threshold; (T,) float64."""
+    """Share (0..1) of errors at or below each threshold; (T,) float64 (NaN when any error
+    is NaN: not measured)."""
     errors = np.sort(np.asarray(errors, np.float64))
     thresholds = np.asarray(thresholds, np.float64)
-    if errors.size == 0:
+    if errors.size == 0 or np.isnan(errors).any():  # not measured
         return np.full(thresholds.shape, np.nan)
     return np.searchsorted(errors, thresholds, side="right") / errors.size
 
@@ -385,7 +458,7 @@ class Evaluation:
         for r in self.results:
             rows.append([r.name, str(r.references.shape[0])] +
                         [f"{100 * r.hit_rate(p):.1f}%" for p in SUMMARY_PERCENTS] +
-                        [f"{100 * r.princeton():.1f}%"])
+                        [f"{100 * r.princeton():.1f}%" if not np.isnan(r.princeton()) else "—"])
         widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(head)]
         lines = [f"{self.name_a} → {self.name_b}: references {self.references}; hit@p% = share "
                  f"whose true match is among the best p% of B's vertices; geo≤{PRINCETON_THRESHOLD:g}"
@@ -403,7 +476,8 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
                   truth: Correspondence, kinds: Sequence[str] = KINDS,
                   references: ReferenceSpec | str = "fps:100", geodesic: Optional[str] = "heat",
                   seed: int = 0, max_percent: float = 5.0, n_energies: int = 100,
-                  variance: float = 7.0, progress: Optional[ProgressFn] = None,
+                  variance: float = 7.0, fps_space: Optional[str] = None,
+                  progress: Optional[ProgressFn] = None,
                   cancel: Optional[CancelFn] = None) -> Evaluation:
     """Hit rates and geodesic errors of each descriptor kind for the pair A → B.
 
@@ -423,6 +497,9 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
         The hit-rate curve runs over k = 1..round(max_percent·N_B/100).
     n_energies, variance
         Descriptor grid (see :func:`~wksviewer.core.descriptors.compute_descriptors`).
+    fps_space : {"wks", "hks", "shks"}, optional
+        Sample ``fps`` references in this descriptor's feature space for every kind (one
+        shared set), instead of each kind in its own.
     """
     spec = parse_references(references) if isinstance(references, str) else references
     if truth.n_source != mesh_a.n_vertices or truth.n_target != mesh_b.n_vertices:
@@ -439,6 +516,12 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
     shared_refs = None
     if spec.mode != "fps":
         shared_refs = choose_references(spec, None, candidates, seed=seed)
+    elif fps_space is not None:
+        if fps_space not in KINDS:
+            raise ValueError(f"unknown descriptor kind {fps_space!r}; choose from {KINDS}")
+        space = compute_descriptors([spectrum_a, spectrum_b], fps_space, n_energies, variance)
+        shared_refs = choose_references(spec, space.values[0], candidates, space.metric,
+                                        space.delta, seed, cancel)
     found = []
     for number, kind in enumerate(kinds):
         report = sub_progress(progress, share * number / len(kinds),
@@ -467,7 +550,9 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
         method = "not computed"
     results = tuple(DescriptorEvaluation(kind, refs, ranks, best, err, mesh_b.n_vertices)
                     for (kind, refs, ranks, best), err in zip(found, errors))
-    return Evaluation(mesh_a.name, mesh_b.name, str(spec), method, results, max_percent)
+    label = str(spec) if fps_space is None or spec.mode != "fps" else \
+        f"{spec} in {KIND_NAMES[fps_space]} space"
+    return Evaluation(mesh_a.name, mesh_b.name, label, method, results, max_percent)
 
 
 def _relabel(progress: ProgressFn, label: str) -> ProgressFn:
