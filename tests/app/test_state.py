@@ -1,0 +1,179 @@
+"""The session model without a display: what each change recomputes, and its numbers
+against the core."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wksviewer.app.state import (CorrespondenceError, Parameters, Session, fast_descriptors,
+                                 load_correspondence)
+from wksviewer.core import compute_descriptors, load_mesh
+
+
+@pytest.fixture
+def session(meshes, spectra):
+    s = Session()
+    s.set_mesh(0, load_mesh(meshes["a"]), str(meshes["a"]))
+    s.set_mesh(1, load_mesh(meshes["b"]), str(meshes["b"]))
+    s.set_spectrum(0, spectra["a"])
+    s.set_spectrum(1, spectra["b"])
+    return s
+
+
+def test_state_imports_no_qt_or_vtk():
+    code = ("import sys, wksviewer.app.state, wksviewer.app.docks; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in "
+            "('qtpy', 'PySide6', 'PyQt5', 'PyQt6', 'vtk', 'vtkmodules', 'pyvista', 'superqt')]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("kind", ["wks", "hks", "shks"])
+def test_fast_descriptors_equal_the_core(session, spectra, kind):
+    session.set_parameters(kind=kind, variance=5.0)
+    ours = session.descriptors
+    core = compute_descriptors([spectra["a"], spectra["b"]], kind, 100, 5.0)
+    np.testing.assert_allclose(ours.axis, core.axis)
+    assert ours.delta == pytest.approx(core.delta)
+    for mine, theirs in zip(ours.values, core.values):
+        assert mine.dtype == np.float32
+        np.testing.assert_allclose(mine, theirs, rtol=2e-4, atol=1e-6 * np.abs(theirs).max())
+
+
+def test_pick_distances_equal_the_core(session, spectra):
+    session.set_pick(0, 17)
+    core = compute_descriptors([spectra["a"], spectra["b"]])
+    expected = core.distances(0, 17)
+    for slot in (0, 1):
+        np.testing.assert_allclose(session.distances[slot], expected[slot], rtol=1e-4,
+                                   atol=1e-7)
+    assert session.distances[0][17] == 0
+    k = session.parameters.n_matches
+    assert session.matches.target == 1 and session.matches.indices.shape == (k,)
+    # the matches are the k nearest by the core's float64 distances (up to float32 ties)
+    nearest = np.sort(expected[1])[:k]
+    np.testing.assert_allclose(np.sort(expected[1][session.matches.indices]), nearest, rtol=1e-4)
+
+
+def test_each_change_recomputes_only_what_it_invalidates(session):
+    session.set_pick(1, 5)
+    counts = dict(session.counts)
+    session.set_parameters(band=(session.descriptors.axis[10], session.descriptors.axis[40]))
+    assert session.counts["descriptors"] == counts["descriptors"]
+    assert session.counts["distances"] == counts["distances"] + 1
+    assert session.band_columns == (10, 41)
+    session.set_parameters(n_matches=7)
+    assert session.counts["distances"] == counts["distances"] + 2
+    assert session.matches.indices.shape == (7,)
+    session.set_parameters(variance=3.0)
+    assert session.counts["descriptors"] == counts["descriptors"] + 1
+    assert session.counts["spectra"] == counts["spectra"]
+    session.set_parameters(colormap="jet", log_scale=False)
+    assert session.counts["descriptors"] == counts["descriptors"] + 1
+    assert session.counts["distances"] == counts["distances"] + 3
+    # fewer eigenpairs truncates the spectrum that is there: no new spectrum is needed
+    session.set_parameters(n_eigenpairs=100)
+    assert all(slot.spectrum.k == 100 for slot in session.slots)
+    assert not session.needs_spectrum(0) and not session.needs_spectrum(1)
+    session.set_parameters(n_eigenpairs=400)
+    assert session.needs_spectrum(0)
+
+
+def test_a_band_narrows_the_sum(session):
+    session.set_pick(0, 3)
+    whole = session.distances[1].copy()
+    axis = session.descriptors.axis
+    session.set_parameters(band=(axis[0], axis[49]))
+    half = session.distances[1]
+    assert (half <= whole + 1e-6).all() and (half < whole).any()
+
+
+def test_events_fire(session):
+    seen = []
+    session.pick_changed.connect(lambda pick: seen.append(("pick", pick)))
+    session.descriptors_changed.connect(lambda: seen.append(("descriptors",)))
+    session.parameters_changed.connect(lambda names: seen.append(("parameters", names)))
+    session.set_pick(0, 2)
+    session.set_parameters(variance=6.0)
+    assert ("pick", session.pick) in seen
+    assert ("parameters", frozenset({"variance"})) in seen
+    assert ("descriptors",) in seen
+
+
+def test_true_correspondent_by_vertex_order_and_by_file(session, tmp_path):
+    session.set_pick(0, 11)
+    assert session.true_correspondent() == 11
+    info = session.summary()
+    assert info["true_rank"] == int((session.distances[1] < session.distances[1][11]).sum()) + 1
+    session.set_parameters(vertex_order=False)
+    assert session.true_correspondent() is None
+    n = session.slots[0].mesh.n_vertices
+    permutation = np.roll(np.arange(n), 5)
+    path = tmp_path / "map.txt"
+    path.write_text("\n".join(str(i) for i in permutation))
+    session.set_correspondence(load_correspondence(path, n, n), str(path))
+    assert session.true_correspondent() == permutation[11]
+    session.set_pick(1, int(permutation[30]))
+    assert session.true_correspondent() == 30
+
+
+def test_correspondence_file_errors_name_the_file(tmp_path):
+    path = tmp_path / "bad.txt"
+    path.write_text("0\n1\nx\n")
+    with pytest.raises(CorrespondenceError, match="bad.txt: line 3"):
+        load_correspondence(path, 3, 3)
+    path.write_text("0\n1\n")
+    with pytest.raises(CorrespondenceError, match="has 2 indices, but mesh A has 3"):
+        load_correspondence(path, 3, 3)
+    path.write_text("0\n1\n3\n")
+    with pytest.raises(CorrespondenceError, match="index 3 is outside"):
+        load_correspondence(path, 3, 3)
+    with pytest.raises(CorrespondenceError, match="cannot be read"):
+        load_correspondence(tmp_path / "missing.txt", 3, 3)
+
+
+def test_one_mesh_alone_colors_itself(meshes, spectra):
+    s = Session()
+    s.set_mesh(0, load_mesh(meshes["a"]))
+    s.set_spectrum(0, spectra["a"])
+    s.set_pick(0, 4)
+    assert s.distances[0] is not None and s.distances[1] is None
+    assert s.matches is None
+    assert s.summary()["best"] is None
+
+
+def test_swap_keeps_the_pick_on_its_mesh(session):
+    session.set_pick(0, 9)
+    mesh = session.slots[0].mesh
+    session.swap()
+    assert session.slots[1].mesh is mesh
+    assert session.pick.slot == 1 and session.pick.vertex == 9
+    assert session.matches.target == 0
+
+
+def test_a_new_mesh_drops_only_its_own_pick(session, meshes):
+    session.set_pick(0, 9)
+    session.set_mesh(1, load_mesh(meshes["b"]))
+    assert session.pick is not None and session.pick.slot == 0
+    assert session.distances[1] is None  # B has no spectrum yet
+    session.set_mesh(0, load_mesh(meshes["a"]))
+    assert session.pick is None
+
+
+def test_bad_parameters_are_refused(session):
+    with pytest.raises(ValueError, match="σ must be"):
+        session.set_parameters(variance=0.1)
+    with pytest.raises(ValueError, match="unknown descriptor"):
+        session.set_parameters(kind="sift")
+    assert session.parameters == Parameters()
+
+
+def test_fast_descriptors_is_what_the_session_uses(session):
+    again = fast_descriptors(session.slots, session.parameters)
+    for mine, theirs in zip(again.values, session.descriptors.values):
+        np.testing.assert_array_equal(mine, theirs)

@@ -1,0 +1,58 @@
+"""Start the viewer: ``run_app(paths)`` is what ``wksviewer [A [B]]`` calls."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+from typing import Optional, Sequence
+
+__all__ = ["run_app", "make_app", "demo_paths"]
+
+
+def demo_paths() -> Optional[tuple[Path, Path]]:
+    """The bundled demo meshes, when :mod:`wksviewer.core.demo` exists (None otherwise)."""
+    if importlib.util.find_spec("wksviewer.core.demo") is None:
+        return None
+    from ..core.demo import demo_files
+
+    return demo_files()
+
+
+def make_app():
+    """The QApplication (made once), with the viewer's names for QSettings."""
+    from qtpy.QtWidgets import QApplication
+
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setApplicationName("wksviewer")
+    app.setOrganizationName("wksviewer")
+    return app
+
+
+def run_app(paths: Sequence[str]) -> int:
+    """Open the main window on one or two mesh files (the demo when none), run the event loop.
+
+    Returns the exit status. A missing display is reported in one line, not a traceback.
+    """
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                 or os.environ.get("WAYLAND_DISPLAY")):
+        print("wksviewer: error: no display (set DISPLAY, or run under xvfb-run)",
+              file=sys.stderr)
+        return 2
+    app = make_app()
+    from .window import MainWindow
+
+    window = MainWindow()
+    window.show()
+    paths = [str(p) for p in paths]
+    if not paths:
+        try:
+            demo = demo_paths()
+        except Exception as exc:  # noqa: BLE001 - the demo is a convenience, not a must
+            window.show_error(f"the demo meshes could not be made: {exc}")
+            demo = None
+        if demo is not None:
+            paths = [str(p) for p in demo]
+    window.open_paths(paths)
+    return int(app.exec())

@@ -1,0 +1,459 @@
+"""What the viewer draws, with pyvista/VTK: two viewports (A left, B right) in one render window.
+
+Every actor is made once — the surfaces when a mesh is loaded, the markers, match lines and
+the scalar bar when the scene is built — and afterwards only its data changes (new scalars,
+new points), so a pick adds no actor. The match lines join points in two different viewports,
+which no 3D actor can do; they are a 2D actor on an overlay renderer (layer 1, covering the
+whole window, not interactive), and their end points are projected from the two cameras
+each time the window renders, so they follow rotation, zoom and free cameras.
+
+The surfaces are pickable; markers and lines are not.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+import numpy as np
+import pyvista as pv
+import vtk
+
+__all__ = ["Scene", "world_to_display", "SURFACE_COLOR"]
+
+SURFACE_COLOR = "#d8d8d8"
+PICK_COLOR = "#ffffff"
+BEST_COLOR = "#ffd400"
+TRUE_COLOR = "#00e05a"
+#: A press and release further apart than this (pixels) is a drag, not a pick.
+CLICK_TOLERANCE = 3
+
+
+def world_to_display(renderer, points: np.ndarray) -> np.ndarray:
+    """Display (window pixel, origin bottom left) coordinates of world points.
+
+    Parameters
+    ----------
+    renderer : vtkRenderer
+    points : (n, 3) float
+
+    Returns
+    -------
+    (n, 2) float64
+    """
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    camera = renderer.GetActiveCamera()
+    matrix = camera.GetCompositeProjectionTransformMatrix(renderer.GetTiledAspectRatio(), -1, 1)
+    m = np.array([[matrix.GetElement(i, j) for j in range(4)] for i in range(4)])
+    h = np.c_[points, np.ones(len(points))] @ m.T
+    ndc = h[:, :2] / h[:, 3:4]
+    x0, y0, x1, y1 = renderer.GetViewport()
+    width, height = renderer.GetRenderWindow().GetSize()
+    x = (x0 + (ndc[:, 0] + 1) / 2 * (x1 - x0)) * width
+    y = (y0 + (ndc[:, 1] + 1) / 2 * (y1 - y0)) * height
+    return np.c_[x, y]
+
+
+def _lookup_table(colormap: str) -> vtk.vtkLookupTable:
+    import matplotlib
+
+    cmap = matplotlib.colormaps[colormap]
+    table = vtk.vtkLookupTable()
+    table.SetNumberOfTableValues(256)
+    for i, rgba in enumerate(cmap(np.linspace(0, 1, 256))):
+        table.SetTableValue(i, *rgba)
+    table.Build()
+    return table
+
+
+def _points(points: np.ndarray) -> pv.PolyData:
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    poly = pv.PolyData(points) if len(points) else pv.PolyData()
+    return poly
+
+
+class Scene:
+    """The two viewports of a (1, 2)-shaped pyvista plotter (a pyvistaqt ``QtInteractor``).
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter with ``shape=(1, 2)``
+    on_pick : callable(slot, vertex), optional
+        Called when a left click without drag lands on a surface.
+    """
+
+    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None):
+        self.plotter = plotter
+        self.on_pick = on_pick
+        self.renderers = [plotter.renderers[0], plotter.renderers[1]]
+        self.meshes = [None, None]
+        self.surfaces: list[Optional[pv.PolyData]] = [None, None]
+        self.surface_actors = [None, None]
+        self.linked = True
+        self.log_scale = True
+        self.colormap = "turbo"
+        self.lut = _lookup_table(self.colormap)
+        self.scalar_range = (1.0, 2.0)
+        self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
+        self._line_source = None  # (slot, xyz) of the picked vertex
+        self._line_target_slot = None
+        self._line_ends = np.zeros((0, 3))
+        self._line_distances = np.zeros(0)
+        for renderer in self.renderers:
+            renderer.set_background("#26292e", top="#3b4048")
+        self._build_markers()
+        self._build_overlay()
+        self._install_picking()
+        self.set_linked(True)
+
+    # ------------------------------------------------------------------ building
+
+    def _marker(self, slot: int, name: str, color, size: float, scalars: bool = False):
+        poly = _points(np.zeros((1, 3)))
+        self.plotter.subplot(0, slot)
+        actor = self.plotter.add_mesh(poly, color=color, point_size=size,
+                                      render_points_as_spheres=True, pickable=False,
+                                      name=f"{name}-{slot}", reset_camera=False,
+                                      show_scalar_bar=False, lighting=True)
+        actor.SetVisibility(False)
+        if scalars:
+            mapper = actor.GetMapper()
+            mapper.SetLookupTable(self.lut)
+            mapper.UseLookupTableScalarRangeOn()
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray("distance")
+        return poly, actor
+
+    def _build_markers(self) -> None:
+        self.pick_markers = [self._marker(s, "pick", PICK_COLOR, 18) for s in (0, 1)]
+        self.match_markers = [self._marker(s, "matches", "white", 9, scalars=True)
+                              for s in (0, 1)]
+        self.best_markers = [self._marker(s, "best", BEST_COLOR, 20) for s in (0, 1)]
+        self.true_markers = [self._marker(s, "true", TRUE_COLOR, 16) for s in (0, 1)]
+
+    def _build_overlay(self) -> None:
+        window = self.plotter.ren_win
+        window.SetNumberOfLayers(2)
+        overlay = vtk.vtkRenderer()
+        overlay.SetLayer(1)
+        overlay.SetViewport(0, 0, 1, 1)
+        overlay.InteractiveOff()
+        overlay.SetPreserveColorBuffer(True)
+        window.AddRenderer(overlay)
+        self.overlay = overlay
+
+        def line_actor(width):
+            poly = vtk.vtkPolyData()
+            poly.SetPoints(vtk.vtkPoints())
+            poly.SetLines(vtk.vtkCellArray())
+            mapper = vtk.vtkPolyDataMapper2D()
+            mapper.SetInputData(poly)
+            mapper.SetLookupTable(self.lut)
+            mapper.UseLookupTableScalarRangeOn()
+            mapper.SetScalarModeToUseCellData()
+            actor = vtk.vtkActor2D()
+            actor.SetMapper(mapper)
+            actor.GetProperty().SetLineWidth(width)
+            actor.PickableOff()
+            actor.SetVisibility(False)
+            overlay.AddViewProp(actor)
+            return poly, actor
+
+        self.lines, self.lines_actor = line_actor(1.6)
+        self.best_line, self.best_line_actor = line_actor(4.0)
+        self.best_line_actor.GetMapper().ScalarVisibilityOff()
+        self.best_line_actor.GetProperty().SetColor(pv.Color(BEST_COLOR).float_rgb)
+
+        bar = vtk.vtkScalarBarActor()
+        bar.SetLookupTable(self.lut)
+        bar.SetOrientationToHorizontal()
+        bar.SetPosition(0.3, 0.015)
+        bar.SetWidth(0.4)
+        bar.SetHeight(0.085)
+        bar.SetNumberOfLabels(5)
+        bar.SetLabelFormat("%.3g")
+        bar.SetTitle("feature distance")
+        bar.UnconstrainedFontSizeOn()
+        bar.GetTitleTextProperty().SetFontSize(13)
+        bar.GetLabelTextProperty().SetFontSize(11)
+        for prop in (bar.GetTitleTextProperty(), bar.GetLabelTextProperty()):
+            prop.ShadowOff()
+            prop.ItalicOff()
+            prop.BoldOff()
+        bar.PickableOff()
+        bar.SetVisibility(False)
+        overlay.AddViewProp(bar)
+        self.scalar_bar = bar
+        overlay.AddObserver("StartEvent", lambda *_: self._project_lines())
+
+    def _install_picking(self) -> None:
+        interactor = self.plotter.iren.interactor
+        self._press_position = None
+        self.picker = vtk.vtkCellPicker()
+        self.picker.SetTolerance(0.0005)
+        self.picker.PickFromListOn()
+        interactor.AddObserver("LeftButtonPressEvent", self._on_press)
+        interactor.AddObserver("LeftButtonReleaseEvent", self._on_release)
+        # VTK's own one-letter keys (w: wireframe, e/q: exit, …) and pyvista's would fight the
+        # window's shortcuts; the window offers what matters through its menus.
+        interactor.RemoveObservers("CharEvent")
+        self.plotter.iren.clear_key_event_callbacks()
+
+    # ------------------------------------------------------------------ picking
+
+    def _on_press(self, interactor, _event) -> None:
+        self._press_position = interactor.GetEventPosition()
+
+    def _on_release(self, interactor, _event) -> None:
+        start, self._press_position = self._press_position, None
+        x, y = interactor.GetEventPosition()
+        if start is None or abs(x - start[0]) > CLICK_TOLERANCE or \
+                abs(y - start[1]) > CLICK_TOLERANCE:
+            return  # a drag: the camera moved, nothing is picked
+        hit = self.pick_at(x, y)
+        if hit is not None and self.on_pick is not None:
+            self.on_pick(*hit)
+
+    def pick_at(self, x: int, y: int) -> Optional[tuple[int, int]]:
+        """The (slot, vertex) under display position (x, y), or None.
+
+        The cell picker finds the front-most triangle under the cursor; of its three corners
+        the one nearest to the hit point is the picked vertex.
+        """
+        renderer = self.plotter.iren.interactor.FindPokedRenderer(x, y)
+        if renderer not in self.renderers:
+            return None
+        slot = self.renderers.index(renderer)
+        if self.surface_actors[slot] is None:
+            return None
+        self.picker.InitializePickList()
+        self.picker.AddPickList(self.surface_actors[slot])
+        if not self.picker.Pick(x, y, 0, renderer) or self.picker.GetCellId() < 0:
+            return None
+        mesh = self.meshes[slot]
+        corners = mesh.faces[self.picker.GetCellId()]
+        hit = np.array(self.picker.GetPickPosition())
+        nearest = corners[np.linalg.norm(mesh.vertices[corners] - hit, axis=1).argmin()]
+        return slot, int(nearest)
+
+    # ------------------------------------------------------------------ content
+
+    def set_mesh(self, slot: int, mesh) -> None:
+        """Show ``mesh`` (a core Mesh, or None) in viewport ``slot``: one new actor per load."""
+        self.plotter.subplot(0, slot)
+        name = f"surface-{slot}"
+        self.meshes[slot] = mesh
+        if mesh is None:
+            if self.surface_actors[slot] is not None:
+                self.plotter.remove_actor(name, reset_camera=False)
+            self.surfaces[slot] = None
+            self.surface_actors[slot] = None
+        else:
+            surface = pv.PolyData.from_regular_faces(np.asarray(mesh.vertices),
+                                                     np.asarray(mesh.faces))
+            surface.compute_normals(cell_normals=False, split_vertices=False, inplace=True,
+                                    auto_orient_normals=False, consistent_normals=False)
+            surface.point_data["distance"] = np.zeros(mesh.n_vertices)
+            surface.set_active_scalars(None)
+            actor = self.plotter.add_mesh(surface, color=SURFACE_COLOR, name=name,
+                                          pickable=True, reset_camera=False,
+                                          show_scalar_bar=False, smooth_shading=False)
+            actor.GetProperty().SetInterpolationToPhong()
+            actor.GetProperty().SetSpecular(0.15)
+            mapper = actor.GetMapper()
+            mapper.SetLookupTable(self.lut)
+            mapper.UseLookupTableScalarRangeOn()
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray("distance")
+            mapper.InterpolateScalarsBeforeMappingOn()
+            mapper.ScalarVisibilityOff()
+            self.surfaces[slot] = surface
+            self.surface_actors[slot] = actor
+        self.hide_pick()
+        self.reset_view()
+
+    def swap(self) -> None:
+        """Exchange the viewports' contents (A ↔ B)."""
+        meshes = list(self.meshes)
+        for slot in (0, 1):
+            self.set_mesh(slot, meshes[1 - slot])
+
+    def show_distances(self, distances) -> None:
+        """Color each surface by its (n,) distances, or plain where the entry is None.
+
+        Both surfaces share one color range (the largest distance over both, and on a log
+        scale the smallest positive one), so equal colors mean equal distances.
+        """
+        present = [d for d in distances if d is not None and d.size]
+        if present:
+            high = max(float(np.max(d)) for d in present)
+            positive = [d[d > 0] for d in present]
+            positive = [p for p in positive if p.size]
+            low = min(float(p.min()) for p in positive) if positive else high * 1e-3
+            if not self.log_scale:
+                low = 0.0
+            if not high > low:
+                high = low + 1.0 if low == 0 else low * 10
+            self.scalar_range = (low, high)
+            self._apply_scale()
+        for slot in (0, 1):
+            surface, actor = self.surfaces[slot], self.surface_actors[slot]
+            if surface is None:
+                continue
+            d = distances[slot] if slot < len(distances) else None
+            if d is None:
+                actor.GetMapper().ScalarVisibilityOff()
+            else:
+                surface.point_data["distance"] = np.asarray(d, np.float64)
+                actor.GetMapper().ScalarVisibilityOn()
+        self.scalar_bar.SetVisibility(bool(present))
+
+    def show_pick(self, pick, matches, true_vertex: Optional[int]) -> None:
+        """Markers for the pick, its matches (colored by distance), the best match and the
+        true correspondent; lines from the pick to every match."""
+        self.hide_pick()
+        if pick is None or self.meshes[pick.slot] is None:
+            return
+        source = self.meshes[pick.slot]
+        xyz = source.vertices[pick.vertex]
+        poly, actor = self.pick_markers[pick.slot]
+        poly.shallow_copy(_points(xyz))
+        actor.SetVisibility(True)
+        self._line_source = (pick.slot, xyz)
+        if matches is not None and matches.indices.size and self.meshes[matches.target] is not None:
+            target = self.meshes[matches.target]
+            ends = target.vertices[matches.indices]
+            poly, actor = self.match_markers[matches.target]
+            points = _points(ends)
+            points.point_data["distance"] = np.asarray(matches.distances, np.float64)
+            poly.shallow_copy(points)
+            actor.GetMapper().ScalarVisibilityOn()
+            actor.SetVisibility(True)
+            poly, actor = self.best_markers[matches.target]
+            poly.shallow_copy(_points(ends[0]))
+            actor.SetVisibility(True)
+            self._line_target_slot = matches.target
+            self._line_ends = ends
+            self._line_distances = np.asarray(matches.distances, np.float64)
+            self.line_targets = np.asarray(matches.indices, np.int64).copy()
+            if true_vertex is not None:
+                poly, actor = self.true_markers[matches.target]
+                poly.shallow_copy(_points(target.vertices[true_vertex]))
+                actor.SetVisibility(True)
+        self._project_lines()
+
+    def hide_pick(self) -> None:
+        for poly, actor in (*self.pick_markers, *self.match_markers, *self.best_markers,
+                            *self.true_markers):
+            actor.SetVisibility(False)
+        self._line_source = None
+        self._line_target_slot = None
+        self._line_ends = np.zeros((0, 3))
+        self.line_targets = np.zeros(0, np.int64)
+        self._project_lines()
+
+    def _project_lines(self) -> None:
+        """Recompute the 2D end points of the match lines from the current cameras."""
+        if self._line_source is None or self._line_target_slot is None or \
+                not len(self._line_ends):
+            self.lines_actor.SetVisibility(False)
+            self.best_line_actor.SetVisibility(False)
+            return
+        slot, xyz = self._line_source
+        start = world_to_display(self.renderers[slot], xyz)[0]
+        ends = world_to_display(self.renderers[self._line_target_slot], self._line_ends)
+        k = len(ends)
+        points = np.zeros((k + 1, 3))
+        points[0, :2] = start
+        points[1:, :2] = ends
+        cells = np.c_[np.full(k, 2), np.zeros(k, np.int64), np.arange(1, k + 1)].ravel()
+        for poly, count in ((self.lines, k), (self.best_line, 1)):
+            vtk_points = vtk.vtkPoints()
+            vtk_points.SetData(pv.convert_array(points[: count + 1].copy()))
+            poly.SetPoints(vtk_points)
+            lines = vtk.vtkCellArray()
+            lines.SetCells(count, pv.convert_array(cells[: 3 * count].astype(np.int64),
+                                                   array_type=vtk.VTK_ID_TYPE))
+            poly.SetLines(lines)
+        scalars = pv.convert_array(self._line_distances.copy(), name="distance")
+        self.lines.GetCellData().SetScalars(scalars)
+        self.lines.Modified()
+        self.best_line.Modified()
+        self.lines_actor.SetVisibility(True)
+        self.best_line_actor.SetVisibility(True)
+
+    def line_end_points(self) -> np.ndarray:
+        """(k, 2) display coordinates where the match lines end (for tests and tools)."""
+        points = self.lines.GetPoints()
+        if points is None or points.GetNumberOfPoints() < 2 or not self.lines_actor.GetVisibility():
+            return np.zeros((0, 2))
+        return pv.convert_array(points.GetData())[1:, :2].copy()
+
+    # ------------------------------------------------------------------ appearance
+
+    def set_colormap(self, name: str) -> None:
+        fresh = _lookup_table(name)
+        for i in range(256):
+            self.lut.SetTableValue(i, *fresh.GetTableValue(i))
+        self.colormap = name
+        self.lut.Modified()
+
+    def set_log_scale(self, log_scale: bool) -> None:
+        self.log_scale = bool(log_scale)
+
+    def set_scalar_title(self, title: str) -> None:
+        self.scalar_bar.SetTitle(title)
+
+    def _apply_scale(self) -> None:
+        low, high = self.scalar_range
+        if self.log_scale:
+            self.lut.SetScaleToLog10()
+        else:
+            self.lut.SetScaleToLinear()
+        self.lut.SetRange(low, high)
+        self.lut.Modified()
+
+    # ------------------------------------------------------------------ cameras
+
+    def _bounds(self):
+        present = [m for m in self.meshes if m is not None]
+        if not present:
+            return None
+        points = np.vstack([m.vertices for m in present])
+        low, high = points.min(axis=0), points.max(axis=0)
+        return [low[0], high[0], low[1], high[1], low[2], high[2]]
+
+    def reset_view(self) -> None:
+        """Fit the meshes: in linked mode both viewports share one camera fitting both meshes."""
+        if self.linked:
+            bounds = self._bounds()
+            if bounds is not None:
+                self.renderers[0].ResetCamera(bounds)
+                self.renderers[0].ResetCameraClippingRange(bounds)
+        else:
+            for slot, renderer in enumerate(self.renderers):
+                if self.meshes[slot] is not None:
+                    v = self.meshes[slot].vertices
+                    low, high = v.min(axis=0), v.max(axis=0)
+                    bounds = [low[0], high[0], low[1], high[1], low[2], high[2]]
+                    renderer.ResetCamera(bounds)
+        for renderer in self.renderers:
+            renderer.ResetCameraClippingRange()
+        self.render()
+
+    def set_linked(self, linked: bool) -> None:
+        """Share one camera between A and B (linked) or give B its own copy (free)."""
+        self.linked = bool(linked)
+        if self.linked:
+            self.renderers[1].camera = self.renderers[0].camera
+        else:
+            self.renderers[1].camera = self.renderers[0].camera.copy()
+        self.render()
+
+    def render(self) -> None:
+        for renderer in self.renderers:
+            renderer.ResetCameraClippingRange()
+        self.plotter.render()
+
+    def screenshot(self) -> np.ndarray:
+        """(h, w, 3) uint8 image of the render window as it is now."""
+        return self.plotter.screenshot(None, return_img=True)

@@ -1,0 +1,534 @@
+"""The session model: two mesh slots, the parameters, the pick — plain Python, no Qt.
+
+Widgets and the scene subscribe to :class:`Event` attributes of a :class:`Session` (the napari
+way: the model knows nothing of its views). Data flows one way and every change re-enters the
+chain at the latest step it invalidates::
+
+    mesh ─► spectrum ─► descriptors (shared grid, σ, kind) ─► distances from the pick ─► view
+            (background job)   set_parameters(variance=…)      set_parameters(band=…, n_matches=…)
+
+:attr:`Session.counts` counts how often each step ran, so tests (and a curious user) can see
+that a band change recomputed only distances.
+
+Everything here runs on the caller's thread; the window calls it on the GUI thread. Long jobs
+(loading, spectra) are not started here: the window runs them (see :mod:`.workers`) and hands
+the results to :meth:`Session.set_mesh` and :meth:`Session.set_spectrum`.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..core import Descriptors, Mesh, Spectrum, best_matches
+from ..core.signatures import energy_grid, hks_filters, time_grid, wks_filters
+from ..core.descriptors import KIND_NAMES, KINDS
+from ..core.distance import feature_distance
+
+__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "CorrespondenceError",
+           "load_correspondence", "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
+
+log = logging.getLogger(__name__)
+
+SLOT_NAMES = ("A", "B")
+#: Colormaps offered for distances; all run blue (near) to red (far) but viridis/plasma.
+COLORMAPS = ("turbo", "jet", "coolwarm", "viridis", "plasma")
+
+
+class Event:
+    """A list of callbacks. ``connect(fn)``, ``disconnect(fn)``, ``emit(*args)``.
+
+    A callback that raises is logged and does not stop the others: one broken panel must not
+    take the session down.
+    """
+
+    def __init__(self, name: str):
+        self.name = name
+        self._callbacks: list[Callable] = []
+
+    def connect(self, callback: Callable) -> Callable:
+        if callback not in self._callbacks:
+            self._callbacks.append(callback)
+        return callback
+
+    def disconnect(self, callback: Callable) -> None:
+        if callback in self._callbacks:
+            self._callbacks.remove(callback)
+
+    def emit(self, *args) -> None:
+        for callback in list(self._callbacks):
+            try:
+                callback(*args)
+            except Exception:  # noqa: BLE001 - see the class docstring
+                log.exception("a subscriber of %s failed", self.name)
+
+    def __len__(self) -> int:
+        return len(self._callbacks)
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """What the user steers.
+
+    Attributes
+    ----------
+    kind : {"wks", "hks", "shks"}
+    band : (float, float) or None
+        The band of eq. (11) in axis units (log energy for the WKS, log t for the HKS);
+        ``None`` is the whole grid.
+    variance : float
+        σ as a multiple of δ (paper: 7).
+    n_matches : int
+        k, the number of best matches drawn.
+    log_scale : bool
+        Color distances on a log scale (Fig. 5) or a linear one.
+    colormap : str
+    n_eigenpairs : int
+        N, the number of eigenpairs the descriptors use.
+    n_energies : int
+        M, the number of energies (or times).
+    vertex_order : bool
+        The meshes correspond by vertex order (vertex i of A is vertex i of B).
+    """
+
+    kind: str = "wks"
+    band: Optional[tuple[float, float]] = None
+    variance: float = 7.0
+    n_matches: int = 50
+    log_scale: bool = True
+    colormap: str = "turbo"
+    n_eigenpairs: int = 300
+    n_energies: int = 100
+    vertex_order: bool = True
+
+    def validated(self) -> "Parameters":
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown descriptor {self.kind!r}; choose from {KINDS}")
+        if not 1 <= self.variance <= 50:
+            raise ValueError(f"σ must be between 1 and 50 times δ, got {self.variance}")
+        if self.n_matches < 1:
+            raise ValueError(f"k must be at least 1, got {self.n_matches}")
+        if self.n_eigenpairs < 2:
+            raise ValueError(f"need at least 2 eigenpairs, got {self.n_eigenpairs}")
+        if self.colormap not in COLORMAPS:
+            raise ValueError(f"unknown colormap {self.colormap!r}; choose from {COLORMAPS}")
+        return self
+
+
+#: Which step a parameter invalidates. Anything not listed only changes the view.
+_DESCRIPTOR_PARAMETERS = {"kind", "variance", "n_energies", "n_eigenpairs"}
+_DISTANCE_PARAMETERS = {"band", "n_matches"}
+_CORRESPONDENCE_PARAMETERS = {"vertex_order"}
+
+
+@dataclass(frozen=True)
+class Pick:
+    """A picked vertex: ``slot`` 0 (A) or 1 (B), and its index in that mesh."""
+
+    slot: int
+    vertex: int
+
+
+@dataclass(frozen=True)
+class Matches:
+    """The best matches of the picked vertex on the other mesh.
+
+    Attributes
+    ----------
+    target : int
+        The slot the matches lie on.
+    indices : (k,) int64
+        Vertex indices, nearest first.
+    distances : (k,) float64
+        Their feature distances.
+    """
+
+    target: int
+    indices: np.ndarray
+    distances: np.ndarray
+
+
+@dataclass
+class Slot:
+    """One side of the session.
+
+    Attributes
+    ----------
+    mesh : Mesh or None
+    path : str or None
+        Where the mesh came from (for Reload and the title).
+    spectrum : Spectrum or None
+        The spectrum the descriptors use (``full_spectrum`` truncated to N).
+    full_spectrum : Spectrum or None
+        The largest spectrum computed for this mesh; a smaller N truncates it.
+    values32 : (n, M) float32 or None
+        This slot's descriptors as float32, what the pick path reads.
+    squared32 : (n, k) float32 or None
+        φ² of ``full_spectrum``, kept so that a new σ costs one matrix product.
+    """
+
+    mesh: Optional[Mesh] = None
+    path: Optional[str] = None
+    spectrum: Optional[Spectrum] = None
+    full_spectrum: Optional[Spectrum] = None
+    values32: Optional[np.ndarray] = None
+    squared32: Optional[np.ndarray] = None
+
+    @property
+    def ready(self) -> bool:
+        """The slot has descriptors: it can be picked and colored."""
+        return self.values32 is not None
+
+
+def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
+    """The descriptors of ``compute_descriptors`` in float32, from each slot's cached φ².
+
+    Eqs. (10) and (2–3) are ``φ² @ filters``; the grids and the filters are the core's
+    (:func:`~wksviewer.core.signatures.energy_grid`, :func:`~wksviewer.core.signatures.wks_filters`,
+    …), only the product runs in float32 on the φ² each slot keeps. That makes a σ change about
+    three times cheaper than recomputing φ² in float64 (relative difference ~1e-6, checked in
+    ``tests/app/test_state.py`` against :func:`~wksviewer.core.compute_descriptors`).
+
+    Returns
+    -------
+    Descriptors
+        ``values`` are (n_i, M) float32, one per slot, C-contiguous.
+    """
+    spectra = [s.spectrum for s in slots]
+    p = parameters
+    if p.kind == "wks":
+        grid = energy_grid(*spectra, n_energies=p.n_energies, variance=p.variance)
+        filters = [wks_filters(s.evals, grid) for s in spectra]
+        axis, metric, delta = grid.energies, "wks", grid.delta
+    else:
+        grid = time_grid(*spectra, n_times=p.n_energies)
+        filters = [hks_filters(s.evals, grid, scaled=(p.kind == "shks")) for s in spectra]
+        axis, metric, delta = grid.log_times, "l2", 1.0
+    values = tuple(np.ascontiguousarray(slot.squared32[:, :spectrum.k] @ f.astype(np.float32))
+                   for slot, spectrum, f in zip(slots, spectra, filters))
+    return Descriptors(p.kind, values, axis, metric, delta, grid)
+
+
+class CorrespondenceError(ValueError):
+    """A correspondence file that cannot be used; the message names the file and the problem."""
+
+
+def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
+    """Read a correspondence file: line i holds the 0-based index on B of vertex i of A.
+
+    Parameters
+    ----------
+    path : path-like
+    n_source, n_target : int
+        Vertex counts of A and B.
+
+    Returns
+    -------
+    (n_source,) int64, values in [0, n_target)
+
+    Raises
+    ------
+    CorrespondenceError
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise CorrespondenceError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    values = []
+    for number, line in enumerate(text.splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        try:
+            values.append(int(line.split()[0]))
+        except ValueError:
+            raise CorrespondenceError(f"{path}: line {number}: {line[:30]!r} is not a vertex "
+                                      "index") from None
+    if not values:
+        raise CorrespondenceError(f"{path}: the file holds no vertex indices")
+    if len(values) != n_source:
+        raise CorrespondenceError(f"{path}: has {len(values)} indices, but mesh A has "
+                                  f"{n_source} vertices (one line per vertex of A)")
+    mapping = np.asarray(values, np.int64)
+    if mapping.min() < 0 or mapping.max() >= n_target:
+        bad = int(mapping.max()) if mapping.max() >= n_target else int(mapping.min())
+        raise CorrespondenceError(f"{path}: index {bad} is outside mesh B's 0..{n_target - 1} "
+                                  "(indices count from 0)")
+    return mapping
+
+
+class Session:
+    """Two slots (A and B), the parameters, the pick, and what follows from them.
+
+    Events (``session.<name>.connect(callback)``):
+
+    ``mesh_changed(slot)``
+        A mesh was put into (or removed from) a slot; its spectrum is not there yet.
+    ``spectrum_changed(slot)``
+        A slot got its spectrum.
+    ``descriptors_changed()``
+        :attr:`descriptors` and every slot's ``values32`` were recomputed.
+    ``parameters_changed(names: frozenset)``
+        :attr:`parameters` changed; ``names`` are the fields that did.
+    ``pick_changed(pick or None)``
+    ``distances_changed()``
+        :attr:`distances` and :attr:`matches` were recomputed (or cleared).
+    ``correspondence_changed()``
+    ``slots_swapped()``
+    """
+
+    def __init__(self, parameters: Parameters | None = None):
+        self.slots = [Slot(), Slot()]
+        self.parameters = (parameters or Parameters()).validated()
+        self.pick: Optional[Pick] = None
+        self.descriptors: Optional[Descriptors] = None
+        #: slot index → position in ``descriptors.values``
+        self._columns: dict[int, int] = {}
+        self.distances: list[Optional[np.ndarray]] = [None, None]
+        self.matches: Optional[Matches] = None
+        #: (n_A,) int64 mapping A → B from a file, or None
+        self.correspondence: Optional[np.ndarray] = None
+        self.correspondence_path: Optional[str] = None
+        self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
+        for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
+                     "parameters_changed", "pick_changed", "distances_changed",
+                     "correspondence_changed", "slots_swapped"):
+            setattr(self, name, Event(name))
+
+    # ------------------------------------------------------------------ slots
+
+    def set_mesh(self, slot: int, mesh: Optional[Mesh], path: Optional[str] = None) -> None:
+        """Put ``mesh`` into ``slot`` (``None`` empties it). Its spectrum comes later.
+
+        A pick on this slot is dropped; a pick on the other slot is kept.
+        """
+        self.slots[slot] = Slot(mesh=mesh, path=path)
+        if self.pick is not None and self.pick.slot == slot:
+            self.pick = None
+            self.pick_changed.emit(None)
+        if self.correspondence is not None:
+            n = [s.mesh.n_vertices if s.mesh else None for s in self.slots]
+            if (n[0] is not None and n[0] != self.correspondence.shape[0]) or \
+               (n[1] is not None and self.correspondence.max() >= n[1]):
+                self.correspondence = None
+                self.correspondence_path = None
+                self.correspondence_changed.emit()
+        self.mesh_changed.emit(slot)
+        self._update_descriptors()
+
+    def set_spectrum(self, slot: int, spectrum: Spectrum) -> None:
+        """Give ``slot`` its spectrum (from a background job), then recompute descriptors."""
+        current = self.slots[slot]
+        if current.mesh is None or spectrum.mesh_hash != current.mesh.hash:
+            raise ValueError(f"the spectrum does not belong to the mesh in slot "
+                             f"{SLOT_NAMES[slot]}")
+        self.counts["spectra"] += 1
+        current.full_spectrum = spectrum
+        current.squared32 = np.square(spectrum.evecs, dtype=np.float32)
+        current.spectrum = spectrum.truncated(min(spectrum.k, self.parameters.n_eigenpairs))
+        self.spectrum_changed.emit(slot)
+        self._update_descriptors()
+
+    def needs_spectrum(self, slot: int) -> bool:
+        """The slot has a mesh whose stored spectrum has fewer eigenpairs than N asks for
+        (and the mesh could give more)."""
+        current = self.slots[slot]
+        if current.mesh is None:
+            return False
+        if current.full_spectrum is None:
+            return True
+        full = current.full_spectrum
+        could = current.mesh.n_vertices - full.n_components - 1
+        return full.k < min(self.parameters.n_eigenpairs, could)
+
+    def swap(self) -> None:
+        """Exchange A and B, keeping the pick on the same mesh."""
+        self.slots.reverse()
+        if self.correspondence is not None:
+            # a map A→B becomes B→A: invert where it is a bijection, drop it otherwise
+            mapping = self.correspondence
+            n_b = self.slots[0].mesh.n_vertices if self.slots[0].mesh else 0
+            if n_b == mapping.shape[0] and np.unique(mapping).shape[0] == mapping.shape[0]:
+                inverse = np.empty_like(mapping)
+                inverse[mapping] = np.arange(mapping.shape[0])
+                self.correspondence = inverse
+            else:
+                self.correspondence = None
+                self.correspondence_path = None
+            self.correspondence_changed.emit()
+        if self.pick is not None:
+            self.pick = Pick(1 - self.pick.slot, self.pick.vertex)
+        self.slots_swapped.emit()
+        for slot in (0, 1):
+            self.mesh_changed.emit(slot)
+        self._update_descriptors()
+        self.pick_changed.emit(self.pick)
+
+    # ------------------------------------------------------------------ parameters
+
+    def set_parameters(self, **changes) -> frozenset:
+        """Change parameters and recompute from the latest step they invalidate.
+
+        Returns the names that actually changed.
+        """
+        new = replace(self.parameters, **changes).validated()
+        if new.band is not None:
+            low, high = float(new.band[0]), float(new.band[1])
+            new = replace(new, band=(min(low, high), max(low, high)))
+        changed = frozenset(name for name in changes
+                            if getattr(new, name) != getattr(self.parameters, name))
+        if not changed:
+            return changed
+        self.parameters = new
+        if "n_eigenpairs" in changed:
+            for current in self.slots:
+                if current.full_spectrum is not None:
+                    current.spectrum = current.full_spectrum.truncated(
+                        min(current.full_spectrum.k, new.n_eigenpairs))
+        self.parameters_changed.emit(changed)
+        if changed & _DESCRIPTOR_PARAMETERS:
+            self._update_descriptors()
+        elif changed & (_DISTANCE_PARAMETERS | _CORRESPONDENCE_PARAMETERS):
+            self._update_distances()
+        return changed
+
+    # ------------------------------------------------------------------ pick
+
+    def set_pick(self, slot: int, vertex: int) -> None:
+        """Pick ``vertex`` of the mesh in ``slot``; recomputes the distances."""
+        current = self.slots[slot]
+        if current.mesh is None:
+            raise ValueError(f"slot {SLOT_NAMES[slot]} holds no mesh")
+        if not 0 <= vertex < current.mesh.n_vertices:
+            raise ValueError(f"vertex {vertex} is outside 0..{current.mesh.n_vertices - 1}")
+        self.pick = Pick(int(slot), int(vertex))
+        self.pick_changed.emit(self.pick)
+        self._update_distances()
+
+    def clear_pick(self) -> None:
+        self.pick = None
+        self.pick_changed.emit(None)
+        self._update_distances()
+
+    # ------------------------------------------------------------------ correspondence
+
+    def set_correspondence(self, mapping: Optional[np.ndarray], path: Optional[str] = None):
+        """A map from A's vertices to B's (from :func:`load_correspondence`), or None."""
+        self.correspondence = None if mapping is None else np.asarray(mapping, np.int64)
+        self.correspondence_path = path if mapping is not None else None
+        self.correspondence_changed.emit()
+        self._update_distances()
+
+    def vertex_order_applies(self) -> bool:
+        """Both meshes are there and have the same vertex count."""
+        a, b = (s.mesh for s in self.slots)
+        return a is not None and b is not None and a.n_vertices == b.n_vertices
+
+    def true_correspondent(self) -> Optional[int]:
+        """The vertex on the other mesh that truly corresponds to the pick, if known.
+
+        A loaded correspondence file wins over vertex order.
+        """
+        if self.pick is None or self.slots[1 - self.pick.slot].mesh is None:
+            return None
+        vertex = self.pick.vertex
+        if self.correspondence is not None:
+            if self.pick.slot == 0:
+                return int(self.correspondence[vertex])
+            hits = np.flatnonzero(self.correspondence == vertex)
+            return int(hits[0]) if hits.size else None
+        if self.parameters.vertex_order and self.vertex_order_applies():
+            return vertex
+        return None
+
+    def rank_of(self, vertex: int) -> Optional[int]:
+        """Rank (1 = best) of ``vertex`` of the other mesh among all its vertices, ordered by
+        distance from the pick; ties share the better rank."""
+        if self.matches is None:
+            return None
+        d = self.distances[self.matches.target]
+        if d is None:
+            return None
+        return int(np.count_nonzero(d < d[vertex])) + 1
+
+    # ------------------------------------------------------------------ derived
+
+    @property
+    def band_columns(self) -> Optional[tuple[int, int]]:
+        """The band as (start, stop) descriptor columns, or None without descriptors."""
+        if self.descriptors is None:
+            return None
+        band = self.parameters.band
+        if band is None:
+            return 0, int(self.descriptors.axis.shape[0])
+        return self.descriptors.band_columns(*band)
+
+    @property
+    def kind_name(self) -> str:
+        return KIND_NAMES[self.parameters.kind]
+
+    def _update_descriptors(self) -> None:
+        ready = [i for i, s in enumerate(self.slots) if s.spectrum is not None]
+        for current in self.slots:
+            current.values32 = None
+        self.descriptors = None
+        self._columns = {}
+        if ready:
+            try:
+                descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters)
+            except ValueError as exc:  # e.g. spectra that share no eigenvalue range
+                log.warning("descriptors not computed: %s", exc)
+            else:
+                self.counts["descriptors"] += 1
+                self.descriptors = descriptors
+                self._columns = {slot: j for j, slot in enumerate(ready)}
+                for slot, j in self._columns.items():
+                    self.slots[slot].values32 = descriptors.values[j]
+        self.descriptors_changed.emit()
+        self._update_distances()
+
+    def _update_distances(self) -> None:
+        self.distances = [None, None]
+        self.matches = None
+        pick = self.pick
+        if pick is not None and self.descriptors is not None and self.slots[pick.slot].ready:
+            self.counts["distances"] += 1
+            d = self.descriptors
+            start, stop = self.band_columns
+            query = self.slots[pick.slot].values32[pick.vertex]
+            for slot, current in enumerate(self.slots):
+                if current.ready:
+                    self.distances[slot] = feature_distance(d.metric, query, current.values32,
+                                                            d.delta, (start, stop))
+            other = 1 - pick.slot
+            if self.distances[other] is not None:
+                k = min(self.parameters.n_matches, self.distances[other].shape[0])
+                best = best_matches(self.distances[other], k)
+                self.matches = Matches(other, best, self.distances[other][best])
+        self.distances_changed.emit()
+
+    # ------------------------------------------------------------------ reading
+
+    def summary(self) -> dict:
+        """What the info panel shows about the pick, as plain values (None where unknown)."""
+        info = {"pick": self.pick, "position": None, "best": None, "best_distance": None,
+                "true": None, "true_rank": None, "true_distance": None}
+        if self.pick is None:
+            return info
+        mesh = self.slots[self.pick.slot].mesh
+        info["position"] = tuple(float(x) for x in mesh.vertices[self.pick.vertex])
+        if self.matches is not None and self.matches.indices.size:
+            info["best"] = int(self.matches.indices[0])
+            info["best_distance"] = float(self.matches.distances[0])
+        true = self.true_correspondent()
+        if true is not None:
+            info["true"] = true
+            if self.matches is not None:
+                info["true_rank"] = self.rank_of(true)
+                info["true_distance"] = float(self.distances[self.matches.target][true])
+        return info
