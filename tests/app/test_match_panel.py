@@ -1,0 +1,130 @@
+"""The Match dock: greedy matching in the background, drawn as lines between the viewports,
+colored by agreement with the ground truth, with a hit-rate readout."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from qtpy.QtCore import Qt  # noqa: E402
+
+from wksviewer.app.match_panel import (GOOD_ERROR, compute_matching,  # noqa: E402
+                                       truth_from_session)
+from wksviewer.app.state import Parameters, Session  # noqa: E402
+from wksviewer.core import compute_descriptors, compute_spectrum, mesh_from_arrays  # noqa: E402
+from wksviewer.core.perturb import write_mesh  # noqa: E402
+
+from .conftest import display_point, settle, wait_ready  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+from shapes import bumpy_ellipsoid  # noqa: E402
+
+K = 40
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    """A bumpy ellipsoid (no symmetry) and the same shape with its vertices in another order."""
+    mesh = bumpy_ellipsoid(3)
+    perm = np.random.default_rng(0).permutation(mesh.n_vertices)
+    other = mesh_from_arrays(mesh.vertices[perm], np.argsort(perm)[mesh.faces], name="shuffled")
+    folder = tmp_path_factory.mktemp("match")
+    a, b = folder / "bumpy.ply", folder / "shuffled.ply"
+    write_mesh(a, mesh)
+    write_mesh(b, other)
+    truth = np.argsort(perm)  # vertex i of A is vertex truth[i] of B
+    gt = folder / "a_to_b.txt"
+    gt.write_text("\n".join(str(int(t)) for t in truth) + "\n")
+    return {"a": a, "b": b, "mesh": mesh, "other": other, "truth": truth, "gt": gt}
+
+
+def test_compute_matching_of_a_shuffled_copy_is_exact(pair):
+    mesh, other, truth = pair["mesh"], pair["other"], pair["truth"]
+    descriptors = compute_descriptors([compute_spectrum(mesh, K), compute_spectrum(other, K)])
+    values_a, values_b = descriptors.values
+    result = compute_matching(mesh, other, values_a, values_b, "wks", descriptors.delta, None,
+                              count=20, candidates=4, truth=truth)
+    assert len(result.matching) == 20
+    assert (truth[result.matching.source] == result.matching.target).all()
+    assert np.allclose(result.errors, 0) and result.hit_rate == 1.0
+    assert (result.colors() == [46, 204, 64]).all()  # every line green
+    # judged against a wrong truth (the plain vertex order) the same lines are errors
+    wrong = compute_matching(mesh, other, values_a, values_b, "wks", descriptors.delta, None,
+                             count=20, candidates=4, truth=np.arange(mesh.n_vertices))
+    assert (wrong.errors > GOOD_ERROR).mean() > 0.8 and wrong.hit_rate < 0.2
+
+
+def _window(make_window):
+    """A window with the Match dock (and only it, where the window takes a list of docks)."""
+    import inspect
+
+    from wksviewer.app.match_panel import make_match_dock
+    from wksviewer.app.window import MainWindow
+
+    kwargs = {"session": Session(Parameters(n_eigenpairs=K))}
+    if "dock_factories" in inspect.signature(MainWindow).parameters:
+        kwargs["dock_factories"] = [make_match_dock]
+    return make_window(**kwargs)
+
+
+@pytest.mark.gui
+def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pair, tmp_path):
+    from wksviewer.app.state import load_correspondence
+
+    window = _window(make_window)
+    window.open_file(0, str(pair["a"]))
+    window.open_file(1, str(pair["b"]))
+    wait_ready(qtbot, window)
+    session = window.session
+    session.set_correspondence(load_correspondence(pair["gt"], pair["mesh"].n_vertices,
+                                                   pair["other"].n_vertices), str(pair["gt"]))
+    assert (truth_from_session(session) == pair["truth"]).all()
+    dock = next(d for d in window.docks if d.objectName() == "match")
+    dock.count_box.setValue(15)
+    qtbot.mouseClick(dock.match_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: dock.result is not None and not window.jobs, timeout=60000)
+    settle(qtbot, window)
+    result = dock.result
+    assert len(result.matching) == 15
+    assert (pair["truth"][result.matching.source] == result.matching.target).all()
+    assert "15 of 15 within" in dock.readout.text() and "hit rate at 1 %: 100 %" in dock.readout.text()
+    # one line per pair, from the source's place in A's viewport to the target's in B's
+    ends = dock.lines.end_points()
+    assert ends.shape == (15, 2, 2)
+    for (start, end), a, b in zip(ends, result.matching.source, result.matching.target):
+        assert np.allclose(start, display_point(window.scene.renderers[0],
+                                                pair["mesh"].vertices[a]), atol=1.0)
+        assert np.allclose(end, display_point(window.scene.renderers[1],
+                                              pair["other"].vertices[b]), atol=1.0)
+    path = tmp_path / "match.png"
+    assert window.save_screenshot(str(path)) and path.stat().st_size > 10000
+    # the lines follow the camera
+    window.scene.renderers[0].GetActiveCamera().Azimuth(30)
+    settle(qtbot, window)
+    moved = dock.lines.end_points()
+    assert not np.allclose(moved[:, 0], ends[:, 0], atol=1.0)
+    # hiding, and a new σ (new descriptors) takes the stale lines away
+    dock.show_box.setChecked(False)
+    assert not dock.lines.visible
+    dock.show_box.setChecked(True)
+    assert dock.lines.visible
+    session.set_parameters(variance=5.0)
+    settle(qtbot, window)
+    assert dock.result is None and not dock.lines.visible
+    assert "Match again" in dock.readout.text()
+
+
+@pytest.mark.gui
+def test_match_needs_two_meshes(qtbot, make_window, pair):
+    window = _window(make_window)
+    window.open_file(0, str(pair["a"]))
+    wait_ready(qtbot, window, slots=(0,))
+    dock = next(d for d in window.docks if d.objectName() == "match")
+    qtbot.mouseClick(dock.match_button, Qt.LeftButton)
+    assert window.last_error is not None and "two meshes" in window.last_error
+    assert dock.result is None and not window.jobs

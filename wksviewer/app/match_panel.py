@@ -1,0 +1,356 @@
+"""The Match dock: the greedy matching of Sec. 3.4 between A and B, drawn as lines (Fig. 7).
+
+*Match* computes, in the background (progress and Cancel in the status bar), N feature points
+on each mesh by farthest-point sampling in the current descriptor's feature space, and the
+greedy matching of :func:`wksviewer.core.matching.greedy_matching` with heat-method geodesics.
+The pairs are drawn as lines from A's viewport to B's. When the ground truth is known (a
+correspondence file, or the vertex order of two meshes with equal vertex counts) each line is
+colored by the geodesic distance, at unit area, between the matched vertex and the true one:
+green within 0.05, orange within 0.15, red beyond. Without it the lines are one color. The
+readout also gives the pair's hit rate: the share of random reference vertices of A whose true
+correspondent is among the best 1 % of B's vertices (:func:`~wksviewer.core.evaluate.match_ranks`).
+
+:func:`compute_matching` is the work and has no Qt in it; :class:`CorrespondenceLines` draws the
+lines in the scene's 2D overlay, re-projected before every render so they follow the cameras.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from qtpy.QtWidgets import (QCheckBox, QDockWidget, QFormLayout, QLabel, QPushButton, QSpinBox,
+                            QVBoxLayout, QWidget)
+
+from ..core.evaluate import Correspondence, hit_rate_at, match_ranks
+from ..core.geodesic import GeodesicSolver
+from ..core.jobs import check_cancel, sub_progress
+from ..core.matching import Matching, farthest_point_features, greedy_matching
+from .docks import register_dock
+from .workers import ThreadJob
+
+__all__ = ["MatchResult", "compute_matching", "truth_from_session", "CorrespondenceLines",
+           "make_match_dock", "GOOD_ERROR", "FAIR_ERROR"]
+
+log = logging.getLogger(__name__)
+
+#: A matched pair within this geodesic error (at unit area) of the truth is drawn green.
+GOOD_ERROR = 0.05
+#: Within this, orange; beyond it, red.
+FAIR_ERROR = 0.15
+#: Random reference vertices for the hit-rate readout, and the share of B (%) that counts.
+REFERENCE_COUNT = 300
+HIT_PERCENT = 1.0
+
+_GREEN, _ORANGE, _RED, _PLAIN = (46, 204, 64), (255, 153, 0), (230, 40, 40), (90, 200, 250)
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    """A computed matching, and how it compares with the ground truth.
+
+    Attributes
+    ----------
+    matching : Matching
+    errors : (m,) float64 or None
+        Geodesic distance on B, divided by √area, from each matched vertex to the true
+        correspondent of its source; None without ground truth.
+    hit_rate : float or None
+        Share of ``n_references`` random vertices of A whose true correspondent is among the
+        best 1 % of B's vertices.
+    n_references : int
+    kind : str
+        The descriptor kind used.
+    """
+
+    matching: Matching
+    errors: Optional[np.ndarray]
+    hit_rate: Optional[float]
+    n_references: int
+    kind: str
+
+    def colors(self) -> np.ndarray:
+        """(m, 3) uint8 line colors (by error when known)."""
+        m = len(self.matching)
+        if self.errors is None:
+            return np.tile(np.array(_PLAIN, np.uint8), (m, 1))
+        out = np.empty((m, 3), np.uint8)
+        out[:] = _RED
+        out[self.errors <= FAIR_ERROR] = _ORANGE
+        out[self.errors <= GOOD_ERROR] = _GREEN
+        return out
+
+    def describe(self) -> str:
+        m = len(self.matching)
+        parts = [f"{m} pairs matched ({self.kind.upper()})"]
+        if self.errors is not None:
+            good = int(np.count_nonzero(self.errors <= GOOD_ERROR))
+            fair = int(np.count_nonzero(self.errors <= FAIR_ERROR))
+            parts.append(f"{good} of {m} within {GOOD_ERROR:g}·√area of the truth, {fair} within "
+                         f"{FAIR_ERROR:g}")
+        else:
+            parts.append("no ground truth: lines not judged")
+        if self.hit_rate is not None:
+            parts.append(f"hit rate at {HIT_PERCENT:g} %: {100 * self.hit_rate:.0f} % of "
+                         f"{self.n_references} random vertices of A")
+        return "\n".join(parts)
+
+
+def truth_from_session(session) -> Optional[np.ndarray]:
+    """(n_A,) int64 map A → B from the session (a loaded file wins over vertex order), or None."""
+    if session.correspondence is not None:
+        return np.asarray(session.correspondence, np.int64)
+    if session.parameters.vertex_order and session.vertex_order_applies():
+        return np.arange(session.slots[0].mesh.n_vertices)
+    return None
+
+
+def compute_matching(mesh_a, mesh_b, values_a, values_b, metric: str, delta: float, band,
+                     count: int = 40, candidates: int = 5, truth: Optional[np.ndarray] = None,
+                     kind: str = "wks", seed: int = 0, progress=None,
+                     cancel=None) -> MatchResult:
+    """Feature points, the greedy matching, and its errors against ``truth`` (A → B), if given.
+
+    Parameters
+    ----------
+    mesh_a, mesh_b : Mesh
+    values_a, values_b : (n_a, M), (n_b, M) float
+        Descriptors on one grid.
+    metric, delta, band
+        The descriptor's distance and the energy band (columns).
+    count : int
+        Feature points on each mesh.
+    candidates : int
+        k best feature points of B kept for each of A.
+    truth : (n_a,) int, optional
+        Vertex of B of each vertex of A.
+    """
+    report = progress or (lambda *_: None)
+    used_a, used_b = mesh_a.used_vertices, mesh_b.used_vertices
+    report(0.0, "feature points")
+    features_a = farthest_point_features(values_a, count, metric, delta, band, candidates=used_a,
+                                         cancel=cancel)
+    features_b = farthest_point_features(values_b, count, metric, delta, band, candidates=used_b,
+                                         cancel=cancel)
+    solver_a, solver_b = GeodesicSolver(mesh_a, "heat"), GeodesicSolver(mesh_b, "heat")
+    scale_a, scale_b = 1 / np.sqrt(mesh_a.area()), 1 / np.sqrt(mesh_b.area())
+    geodesics_a = solver_a.from_sources(features_a, sub_progress(report, 0.1, 0.4),
+                                        cancel)[:, features_a] * scale_a
+    geodesics_b = solver_b.from_sources(features_b, sub_progress(report, 0.4, 0.7),
+                                        cancel)[:, features_b] * scale_b
+    report(0.7, "greedy matching")
+    matching = greedy_matching(values_a, values_b, features_a, features_b, geodesics_a,
+                               geodesics_b, candidates, metric, delta, band, cancel)
+    errors = hit = None
+    n_refs = 0
+    if truth is not None:
+        truth = np.asarray(truth, np.int64)
+        errors = np.array([solver_b.from_source(int(truth[a]), keep=False)[b]
+                           for a, b in zip(matching.source, matching.target)]) * scale_b
+        check_cancel(cancel)
+        report(0.85, "hit rate")
+        source_of_target = np.full(mesh_b.n_vertices, -1, np.int64)
+        source_of_target[truth] = np.arange(truth.shape[0])
+        correspondence = Correspondence(source_of_target, mesh_a.n_vertices)
+        pool = np.flatnonzero(correspondence.has_target & used_a)
+        rng = np.random.default_rng(seed)
+        refs = np.sort(rng.choice(pool, size=min(REFERENCE_COUNT, pool.size), replace=False))
+        ranks, _ = match_ranks(values_a, values_b, refs, correspondence, metric, delta, band,
+                               usable_b=used_b, cancel=cancel)
+        hit = hit_rate_at(ranks, mesh_b.n_vertices, HIT_PERCENT)
+        n_refs = int(refs.size)
+    report(1.0, "done")
+    return MatchResult(matching, errors, hit, n_refs, kind)
+
+
+class CorrespondenceLines:
+    """Lines between points of the two viewports, in the scene's 2D overlay.
+
+    Parameters
+    ----------
+    scene : wksviewer.app.scene.Scene
+    """
+
+    def __init__(self, scene):
+        import pyvista as pv
+        import vtk
+
+        from .scene import world_to_display
+
+        self._pv, self._vtk, self._project = pv, vtk, world_to_display
+        self.scene = scene
+        self.poly = vtk.vtkPolyData()
+        self.poly.SetPoints(vtk.vtkPoints())
+        self.poly.SetLines(vtk.vtkCellArray())
+        mapper = vtk.vtkPolyDataMapper2D()
+        mapper.SetInputData(self.poly)
+        mapper.SetScalarModeToUseCellData()
+        mapper.SetColorModeToDirectScalars()
+        self.actor = vtk.vtkActor2D()
+        self.actor.SetMapper(mapper)
+        self.actor.GetProperty().SetLineWidth(2.0)
+        self.actor.PickableOff()
+        self.actor.SetVisibility(False)
+        scene.overlay.AddViewProp(self.actor)
+        self.points_a = np.zeros((0, 3))
+        self.points_b = np.zeros((0, 3))
+        self.colors = np.zeros((0, 3), np.uint8)
+        scene.overlay.AddObserver("StartEvent", lambda *_: self._reproject())
+
+    def show(self, points_a: np.ndarray, points_b: np.ndarray, colors: np.ndarray) -> None:
+        """Lines from ``points_a[i]`` (A's viewport) to ``points_b[i]`` (B's), (m, 3) each."""
+        self.points_a = np.asarray(points_a, np.float64).reshape(-1, 3)
+        self.points_b = np.asarray(points_b, np.float64).reshape(-1, 3)
+        self.colors = np.asarray(colors, np.uint8).reshape(-1, 3)
+        self._reproject()
+
+    def hide(self) -> None:
+        self.points_a = self.points_b = np.zeros((0, 3))
+        self.colors = np.zeros((0, 3), np.uint8)
+        self._reproject()
+
+    @property
+    def visible(self) -> bool:
+        return bool(self.actor.GetVisibility())
+
+    def end_points(self) -> np.ndarray:
+        """(m, 2, 2) display coordinates of each line's two ends (for tests)."""
+        points = self.poly.GetPoints()
+        if not self.visible or points is None or points.GetNumberOfPoints() == 0:
+            return np.zeros((0, 2, 2))
+        xy = self._pv.convert_array(points.GetData())[:, :2]
+        return xy.reshape(-1, 2, 2).copy()
+
+    def _reproject(self) -> None:
+        m = self.points_a.shape[0]
+        if m == 0:
+            self.actor.SetVisibility(False)
+            return
+        renderers = self.scene.renderers
+        points = np.zeros((2 * m, 3))
+        points[0::2, :2] = self._project(renderers[0], self.points_a)
+        points[1::2, :2] = self._project(renderers[1], self.points_b)
+        vtk, pv = self._vtk, self._pv
+        vtk_points = vtk.vtkPoints()
+        vtk_points.SetData(pv.convert_array(points))
+        self.poly.SetPoints(vtk_points)
+        lines = vtk.vtkCellArray()
+        lines.SetData(pv.convert_array(np.arange(0, 2 * m + 1, 2, dtype=np.int64),
+                                       array_type=vtk.VTK_ID_TYPE),
+                      pv.convert_array(np.arange(2 * m, dtype=np.int64),
+                                       array_type=vtk.VTK_ID_TYPE))
+        self.poly.SetLines(lines)
+        colors = pv.convert_array(np.ascontiguousarray(self.colors), name="colors")
+        self.poly.GetCellData().SetScalars(colors)
+        self.poly.Modified()
+        self.actor.SetVisibility(True)
+
+
+class MatchDock(QDockWidget):
+    """The dock's widgets and the job that fills them."""
+
+    def __init__(self, window):
+        super().__init__("Match", window)
+        self.setObjectName("match")
+        self.setProperty("dock_area", "right")
+        self.window_ = window
+        self.session = window.session
+        self.result: Optional[MatchResult] = None
+        self.job = None
+        self.lines = CorrespondenceLines(window.scene)
+
+        body = QWidget(self)
+        layout = QVBoxLayout(body)
+        form = QFormLayout()
+        self.count_box = QSpinBox(body)
+        self.count_box.setRange(3, 300)
+        self.count_box.setValue(40)  # Fig. 7 uses 40 feature points
+        self.count_box.setToolTip("feature points on each mesh (farthest-point sampling in "
+                                  "feature space)")
+        self.candidates_box = QSpinBox(body)
+        self.candidates_box.setRange(1, 50)
+        self.candidates_box.setValue(5)
+        self.candidates_box.setToolTip("best matching feature points of B kept for each of A")
+        form.addRow("Feature points", self.count_box)
+        form.addRow("Candidates (k)", self.candidates_box)
+        layout.addLayout(form)
+        self.match_button = QPushButton("Match A → B", body)
+        self.match_button.setToolTip("greedy matching of Sec. 3.4 in the background")
+        self.match_button.clicked.connect(self.start)
+        layout.addWidget(self.match_button)
+        self.show_box = QCheckBox("Show lines", body)
+        self.show_box.setChecked(True)
+        self.show_box.toggled.connect(self._redraw)
+        layout.addWidget(self.show_box)
+        self.readout = QLabel("Load two meshes, then Match.", body)
+        self.readout.setWordWrap(True)
+        layout.addWidget(self.readout)
+        layout.addStretch(1)
+        self.setWidget(body)
+
+        for event in (self.session.mesh_changed, self.session.descriptors_changed,
+                      self.session.slots_swapped, self.session.correspondence_changed):
+            event.connect(self._invalidate)
+
+    # ---------------------------------------------------------------- actions
+
+    def start(self) -> None:
+        s = self.session
+        if not all(slot.ready for slot in s.slots) or s.descriptors is None:
+            self.window_.show_error("Match needs two meshes with their descriptors")
+            return
+        if self.job is not None and self.job.running:
+            return
+        meshes = [slot.mesh for slot in s.slots]
+        values = [slot.values32 for slot in s.slots]
+        d = s.descriptors
+        band = s.band_columns
+        truth = truth_from_session(s)
+        count, candidates = self.count_box.value(), self.candidates_box.value()
+        kind = s.parameters.kind
+
+        def work(progress, cancel):
+            return compute_matching(meshes[0], meshes[1], values[0], values[1], d.metric,
+                                    d.delta, band, count, candidates, truth, kind,
+                                    progress=progress, cancel=cancel)
+
+        self.job = ThreadJob("match", work, parent=self)
+        self.job.succeeded.connect(self._done)
+        self.job.failed.connect(self.window_.show_error)
+        self.job.cancelled.connect(lambda: self.readout.setText("Matching cancelled."))
+        self.match_button.setEnabled(False)
+        self.job.finished.connect(lambda: self.match_button.setEnabled(True))
+        self.readout.setText("Matching…")
+        self.window_.run_job(self.job, "Match")
+
+    def _done(self, result: MatchResult) -> None:
+        self.result = result
+        self.readout.setText(result.describe())
+        self._redraw()
+
+    def _invalidate(self, *_) -> None:
+        if self.job is not None and self.job.running:
+            self.job.cancel()
+        if self.result is not None:
+            self.result = None
+            self.readout.setText("The pair or its descriptors changed: Match again.")
+        self._redraw()
+
+    def _redraw(self, *_) -> None:
+        result = self.result
+        meshes = [slot.mesh for slot in self.session.slots]
+        if result is None or not self.show_box.isChecked() or None in meshes:
+            self.lines.hide()
+        else:
+            self.lines.show(meshes[0].vertices[result.matching.source],
+                            meshes[1].vertices[result.matching.target], result.colors())
+        self.window_.scene.render()
+
+
+def make_match_dock(window) -> QDockWidget:
+    return MatchDock(window)
+
+
+register_dock(make_match_dock)
