@@ -1,0 +1,475 @@
+"""The Perturb dock: make B from A by one of SHREC 2010's transformations, and see what it
+does to the matches.
+
+The dock runs :func:`wksviewer.core.perturb.perturb` on A in the background (progress and
+Cancel in the status bar), puts the result into slot B, and keeps its ground-truth map. With
+the map it shows, for the current pick, the true correspondent on the other mesh and its rank,
+and for the whole pair the hit rate within the best 1 % over random reference vertices
+(:func:`wksviewer.core.evaluate.match_ranks`, on the session's descriptors and band). ◀ and ▶
+step the strength and make B again; *Compare 1–5* makes all five in turn; every measured hit
+rate is kept in the table, so the strengths can be compared side by side.
+
+:class:`PerturbLab` is the bookkeeping (which slot holds the source, which the perturbed copy,
+the map between them) and has no Qt in it.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from qtpy.QtCore import Qt, QTimer
+from qtpy.QtWidgets import (QComboBox, QDockWidget, QFormLayout, QHBoxLayout, QHeaderView,
+                            QLabel, QPushButton, QSpinBox, QTableWidget, QTableWidgetItem,
+                            QToolButton, QVBoxLayout, QWidget)
+
+from ..core.perturb import KINDS, STRENGTHS, Perturbation, perturb
+from .docks import register_dock
+from .state import SLOT_NAMES
+from .workers import ThreadJob
+
+__all__ = ["PerturbLab", "HitRate", "make_perturb_dock", "HIT_PERCENT", "REFERENCE_COUNT"]
+
+log = logging.getLogger(__name__)
+
+#: The hit-rate readout counts a hit when the true correspondent is among this share (%) of
+#: the other mesh's vertices (the paper's 1 %).
+HIT_PERCENT = 1.0
+#: Random reference vertices of the source for the hit rate.
+REFERENCE_COUNT = 300
+#: Wait this long (ms) after the last band or σ change before measuring the hit rate again.
+HIT_RATE_DELAY_MS = 400
+
+GENERATED = [name for name, kind in KINDS.items() if kind.function is not None]
+
+
+@dataclass(frozen=True)
+class HitRate:
+    """One measured hit rate of a perturbed pair."""
+
+    kind: str
+    strength: int
+    seed: int
+    n_vertices: int
+    descriptor: str
+    band: Optional[tuple]
+    rate: float
+    n_references: int
+
+
+def top_count(n_vertices: int, percent: float = HIT_PERCENT) -> int:
+    """How many best matches count as a hit: max(1, round(percent · n / 100)), the
+    convention of :func:`wksviewer.core.evaluate.hit_rate_at`."""
+    return max(1, int(round(percent * n_vertices / 100.0)))
+
+
+class PerturbLab:
+    """A perturbed copy in a session, and its ground truth (no Qt).
+
+    Parameters
+    ----------
+    session : wksviewer.app.state.Session
+    """
+
+    def __init__(self, session):
+        self.session = session
+        self.result: Optional[Perturbation] = None
+        self.source_hash: Optional[str] = None
+        self.n_source = 0
+        self._targets_order: Optional[np.ndarray] = None
+        self._targets_start: Optional[np.ndarray] = None
+
+    def set_result(self, source, result: Perturbation) -> None:
+        """Remember that ``result.mesh`` was made from the mesh ``source``."""
+        self.result = result
+        self.source_hash = source.hash
+        self.n_source = source.n_vertices
+        truth = result.ground_truth
+        valid = truth >= 0
+        key = np.where(valid, truth, self.n_source)
+        self._targets_order = np.argsort(key, kind="stable")
+        counts = np.bincount(truth[valid], minlength=self.n_source)
+        self._targets_start = np.concatenate([[0], np.cumsum(counts)])
+
+    def slots(self) -> Optional[tuple[int, int]]:
+        """(source slot, perturbed slot) when both meshes are in the session, else None."""
+        if self.result is None:
+            return None
+        hashes = [s.mesh.hash if s.mesh is not None else None for s in self.session.slots]
+        for source in (0, 1):
+            if hashes[source] == self.source_hash and hashes[1 - source] == self.result.mesh.hash:
+                return source, 1 - source
+        return None
+
+    def targets(self, source_vertex: int) -> np.ndarray:
+        """Vertices of the perturbed mesh that came from ``source_vertex`` (maybe none)."""
+        start, stop = self._targets_start[source_vertex], self._targets_start[source_vertex + 1]
+        return self._targets_order[start:stop]
+
+    def true_correspondents(self) -> Optional[np.ndarray]:
+        """The pick's true correspondents on the other mesh ((t,) int64, maybe empty), or None
+        when there is no pick or the session does not hold this pair."""
+        pick, slots = self.session.pick, self.slots()
+        if pick is None or slots is None:
+            return None
+        if pick.slot == slots[0]:
+            return self.targets(pick.vertex)
+        source = int(self.result.ground_truth[pick.vertex])
+        return np.array([source] if source >= 0 else [], dtype=np.int64)
+
+    def pick_readout(self) -> Optional[dict]:
+        """What the dock says about the pick: ``true`` (vertex or None), ``rank`` (1 = best,
+        ties share the better rank), ``n`` (vertices of the other mesh), ``top`` (the 1 %
+        count) and ``hit``. None without a pick on this pair."""
+        true = self.true_correspondents()
+        if true is None:
+            return None
+        s = self.session
+        other = 1 - s.pick.slot
+        n = s.slots[other].mesh.n_vertices
+        readout = {"true": None, "rank": None, "n": n, "top": top_count(n), "hit": None,
+                   "from_source": s.pick.slot == self.slots()[0]}
+        if true.size == 0:
+            return readout
+        d = s.distances[other]
+        if d is None:
+            readout["true"] = int(true[0])
+            return readout
+        ranks = np.array([np.count_nonzero(d < d[t]) + 1 for t in true])
+        best = int(ranks.argmin())
+        readout.update(true=int(true[best]), rank=int(ranks[best]))
+        readout["hit"] = readout["rank"] <= readout["top"]
+        return readout
+
+    def hit_rate_inputs(self):
+        """Everything the hit-rate job needs, captured now (arrays are not copied: the session
+        replaces them, it never writes into them). None when the pair is not ready."""
+        slots = self.slots()
+        s = self.session
+        if slots is None or s.descriptors is None:
+            return None
+        source, target = slots
+        if not (s.slots[source].ready and s.slots[target].ready):
+            return None
+        d = s.descriptors
+        return dict(values_source=s.slots[source].values32, values_target=s.slots[target].values32,
+                    truth=self.result.ground_truth, n_source=self.n_source, metric=d.metric,
+                    delta=d.delta, band=s.band_columns, descriptor=s.parameters.kind,
+                    band_value=s.parameters.band, result=self.result,
+                    source_mass=s.slots[source].spectrum.mass)
+
+
+def measure_hit_rate(inputs: dict, count: int = REFERENCE_COUNT, seed: int = 0,
+                     progress=None, cancel=None) -> HitRate:
+    """The hit rate within the best :data:`HIT_PERCENT` of ``count`` random source vertices
+    that have a correspondent (core's :mod:`~wksviewer.core.evaluate` does the ranking)."""
+    from ..core.evaluate import Correspondence, hit_rate_at, match_ranks
+
+    truth = Correspondence(inputs["truth"], inputs["n_source"])
+    candidates = np.flatnonzero(truth.has_target & (inputs["source_mass"] > 0))
+    rng = np.random.default_rng(seed)
+    references = np.sort(rng.choice(candidates, size=min(count, candidates.size), replace=False))
+    ranks, _ = match_ranks(inputs["values_source"], inputs["values_target"], references, truth,
+                           inputs["metric"], inputs["delta"], inputs["band"], progress=progress,
+                           cancel=cancel)
+    n_target = inputs["values_target"].shape[0]
+    result = inputs["result"]
+    return HitRate(result.kind, result.strength, result.seed, n_target, inputs["descriptor"],
+                   inputs["band_value"], hit_rate_at(ranks, n_target, HIT_PERCENT),
+                   int(references.size))
+
+
+class PerturbDock(QDockWidget):
+    """The dock. ``window`` is the :class:`~wksviewer.app.window.MainWindow`."""
+
+    def __init__(self, window):
+        super().__init__("Perturb", window)
+        self.setObjectName("perturb")
+        self.setProperty("dock_area", "right")
+        self.window_ = window
+        self.session = window.session
+        self.lab = PerturbLab(self.session)
+        self.history: list[HitRate] = []
+        self.perturb_job: Optional[ThreadJob] = None
+        self.hit_job: Optional[ThreadJob] = None
+        self.measured_key = None
+        self._sweep: list[int] = []
+
+        body = QWidget(self)
+        layout = QVBoxLayout(body)
+        form = QFormLayout()
+        self.kind_box = QComboBox(body)
+        for name in GENERATED:
+            kind = KINDS[name]
+            self.kind_box.addItem(kind.title, name)
+            self.kind_box.setItemData(self.kind_box.count() - 1,
+                                      f"{kind.meaning}\nstrengths 1–5: {kind.levels}",
+                                      Qt.ToolTipRole)
+        self.kind_box.setToolTip("SHREC 2010 transformation class. Isometry is not made here: "
+                                 "open another pose of the same shape as B.")
+        form.addRow("Kind", self.kind_box)
+
+        strength_row = QHBoxLayout()
+        self.weaker_button = QToolButton(body)
+        self.weaker_button.setText("◀")
+        self.weaker_button.setToolTip("Make B again one strength weaker")
+        self.strength_box = QSpinBox(body)
+        self.strength_box.setRange(STRENGTHS[0], STRENGTHS[-1])
+        self.strength_box.setValue(3)
+        self.strength_box.setToolTip("1 (mildest) to 5 (strongest)")
+        self.stronger_button = QToolButton(body)
+        self.stronger_button.setText("▶")
+        self.stronger_button.setToolTip("Make B again one strength stronger")
+        strength_row.addWidget(self.weaker_button)
+        strength_row.addWidget(self.strength_box, 1)
+        strength_row.addWidget(self.stronger_button)
+        form.addRow("Strength", strength_row)
+
+        self.seed_box = QSpinBox(body)
+        self.seed_box.setRange(0, 2 ** 31 - 1)
+        self.seed_box.setToolTip("The same seed gives the same B")
+        form.addRow("Seed", self.seed_box)
+        layout.addLayout(form)
+
+        buttons = QHBoxLayout()
+        self.make_button = QPushButton("Make B from A", body)
+        self.make_button.setToolTip("Perturb mesh A and put the result into B, with its "
+                                    "ground truth")
+        self.compare_button = QPushButton("Compare 1–5", body)
+        self.compare_button.setToolTip("Make B at strengths 1 to 5 in turn and measure the hit "
+                                       "rate of each")
+        buttons.addWidget(self.make_button)
+        buttons.addWidget(self.compare_button)
+        layout.addLayout(buttons)
+
+        self.summary_label = QLabel(body)
+        self.summary_label.setWordWrap(True)
+        self.pick_label = QLabel(body)
+        self.pick_label.setWordWrap(True)
+        self.pick_label.setTextFormat(Qt.RichText)
+        self.rate_label = QLabel(body)
+        self.rate_label.setWordWrap(True)
+        self.rate_label.setTextFormat(Qt.RichText)
+        for label in (self.summary_label, self.pick_label, self.rate_label):
+            label.setTextInteractionFlags(Qt.TextSelectableByMouse)
+            layout.addWidget(label)
+
+        self.table = QTableWidget(0, 5, body)
+        self.table.setHorizontalHeaderLabels(["kind", "strength", "B vertices", "descriptor",
+                                              f"hit rate {HIT_PERCENT:g} %"])
+        self.table.verticalHeader().setVisible(False)
+        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
+        self.table.setEditTriggers(QTableWidget.NoEditTriggers)
+        self.table.setMinimumHeight(120)
+        layout.addWidget(self.table, 1)
+        self.setWidget(body)
+
+        self._hit_timer = QTimer(self, singleShot=True, interval=HIT_RATE_DELAY_MS)
+        self._hit_timer.timeout.connect(self._start_hit_rate)
+
+        self.make_button.clicked.connect(lambda: self.make())
+        self.compare_button.clicked.connect(self.compare_all)
+        self.weaker_button.clicked.connect(lambda: self.step(-1))
+        self.stronger_button.clicked.connect(lambda: self.step(+1))
+        s = self.session
+        s.mesh_changed.connect(lambda slot: self._refresh())
+        s.distances_changed.connect(self._refresh_pick)
+        s.descriptors_changed.connect(self._schedule_hit_rate)
+        s.parameters_changed.connect(self._on_parameters)
+        self._refresh()
+
+    # ---------------------------------------------------------------- actions
+
+    @property
+    def kind(self) -> str:
+        return self.kind_box.currentData()
+
+    def make(self, strength: Optional[int] = None) -> Optional[ThreadJob]:
+        """Perturb A in the background; the result goes into B. Returns the job."""
+        source = self.session.slots[0].mesh
+        if source is None:
+            self.window_.show_error("Perturb: open a mesh as A first")
+            self._sweep = []
+            return None
+        if strength is not None:
+            self.strength_box.setValue(strength)
+        kind, level, seed = self.kind, self.strength_box.value(), self.seed_box.value()
+        if self.perturb_job is not None and self.perturb_job.running:
+            self.perturb_job.cancel()
+
+        def work(progress, cancel):
+            return perturb(source, kind, level, seed, progress=progress, cancel=cancel)
+
+        job = ThreadJob(f"{KINDS[kind].title} {level}", work, parent=self)
+        job.succeeded.connect(lambda result, source=source: self._on_perturbed(source, result))
+        job.failed.connect(self._on_failed)
+        job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
+        self.perturb_job = job
+        self.summary_label.setText(f"making {KINDS[kind].title} {level} from {source.name}…")
+        self.window_.run_job(job, f"Perturb: {KINDS[kind].title}, strength {level}")
+        return job
+
+    def step(self, direction: int) -> None:
+        """One strength weaker (−1) or stronger (+1), and make B again."""
+        level = min(max(self.strength_box.value() + direction, STRENGTHS[0]), STRENGTHS[-1])
+        self.make(level)
+
+    def compare_all(self) -> None:
+        """Make B at every strength in turn; each one's hit rate lands in the table."""
+        self._sweep = list(STRENGTHS[1:])
+        self.make(STRENGTHS[0])
+
+    def _stop_sweep(self, why: str) -> None:
+        if self._sweep:
+            self.window_.statusBar().showMessage(f"Perturb: comparison stopped ({why})", 6000)
+        self._sweep = []
+
+    def _on_failed(self, message: str) -> None:
+        self._stop_sweep("failed")
+        self.summary_label.setText(message)
+        self.window_.show_error(message)
+
+    def _on_perturbed(self, source, result: Perturbation) -> None:
+        s = self.session
+        if s.slots[0].mesh is None or s.slots[0].mesh.hash != source.hash:
+            self._stop_sweep("A changed")  # A was replaced while the job ran: drop the result
+            return
+        self.lab.set_result(source, result)
+        self.measured_key = None
+        if s.correspondence is not None:  # a file's map belongs to the B it replaces
+            s.set_correspondence(None)
+        s.set_mesh(1, result.mesh, None)
+        job = self.window_.start_spectrum(1)
+        if job is not None:  # a comparison cannot go on without B's spectrum
+            job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
+            job.failed.connect(lambda _message: self._stop_sweep("the spectrum failed"))
+        self._refresh()
+
+    def _on_parameters(self, names) -> None:
+        if names & {"band", "kind", "variance", "n_energies", "n_eigenpairs"}:
+            self._schedule_hit_rate()
+
+    # ---------------------------------------------------------------- hit rate
+
+    def _schedule_hit_rate(self) -> None:
+        if self.lab.hit_rate_inputs() is not None:
+            self._hit_timer.start()
+
+    def _key(self, inputs) -> tuple:
+        r = inputs["result"]
+        return (r.mesh.hash, inputs["descriptor"], inputs["band_value"], inputs["metric"],
+                id(inputs["values_source"]), id(inputs["values_target"]))
+
+    def _start_hit_rate(self) -> Optional[ThreadJob]:
+        inputs = self.lab.hit_rate_inputs()
+        if inputs is None:
+            return None
+        key = self._key(inputs)
+        if key == self.measured_key:
+            return None
+        if self.hit_job is not None and self.hit_job.running:
+            self.hit_job.cancel()
+
+        def work(progress, cancel):
+            return measure_hit_rate(inputs, progress=progress, cancel=cancel)
+
+        job = ThreadJob("hit rate", work, parent=self)
+        job.succeeded.connect(lambda rate, key=key: self._on_hit_rate(key, rate))
+        job.failed.connect(self._on_failed)
+        job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
+        self.hit_job = job
+        self.rate_label.setText("measuring the hit rate…")
+        self.window_.run_job(job, f"Perturb: hit rate over {REFERENCE_COUNT} references")
+        return job
+
+    def _on_hit_rate(self, key, rate: HitRate) -> None:
+        inputs = self.lab.hit_rate_inputs()
+        if inputs is None or self._key(inputs) != key:
+            return  # the pair or its descriptors changed meanwhile; a new job follows
+        self.measured_key = key
+        self.history = [h for h in self.history if (h.kind, h.strength, h.seed, h.descriptor,
+                                                    h.band) != (rate.kind, rate.strength,
+                                                                rate.seed, rate.descriptor,
+                                                                rate.band)]
+        self.history.append(rate)
+        self.history.sort(key=lambda h: (h.kind, h.descriptor, str(h.band), h.seed, h.strength))
+        self._fill_table()
+        self._show_rate(rate)
+        if self._sweep:
+            self.make(self._sweep.pop(0))
+
+    def _show_rate(self, rate: HitRate) -> None:
+        name = {"wks": "WKS", "hks": "HKS", "shks": "scaled HKS"}.get(rate.descriptor,
+                                                                      rate.descriptor)
+        band = "whole band" if rate.band is None else f"band {rate.band[0]:.2f} … {rate.band[1]:.2f}"
+        self.rate_label.setText(
+            f"<b>Hit rate</b> ({name}, {band}): <b>{100 * rate.rate:.1f} %</b> of "
+            f"{rate.n_references} random vertices of A find their true correspondent among "
+            f"the best {HIT_PERCENT:g} % ({top_count(rate.n_vertices)}) of B")
+
+    def _fill_table(self) -> None:
+        self.table.setRowCount(len(self.history))
+        for row, h in enumerate(self.history):
+            band = "" if h.band is None else f" [{h.band[0]:.1f}, {h.band[1]:.1f}]"
+            cells = [KINDS[h.kind].title, str(h.strength), f"{h.n_vertices:,}",
+                     h.descriptor.upper() + band, f"{100 * h.rate:.1f} %"]
+            for column, text in enumerate(cells):
+                item = QTableWidgetItem(text)
+                if column in (1, 2, 4):
+                    item.setTextAlignment(Qt.AlignRight | Qt.AlignVCenter)
+                self.table.setItem(row, column, item)
+
+    # ---------------------------------------------------------------- readouts
+
+    def _refresh(self) -> None:
+        has_a = self.session.slots[0].mesh is not None
+        for widget in (self.make_button, self.compare_button, self.weaker_button,
+                       self.stronger_button):
+            widget.setEnabled(has_a)
+        slots = self.lab.slots()
+        if self.lab.result is None:
+            self.summary_label.setText("Open a mesh as A, choose a kind and a strength, and "
+                                       "make B from it." if not has_a else
+                                       "Choose a kind and a strength and make B from A.")
+        elif slots is None:
+            self.summary_label.setText("B is no longer the perturbed copy of A (a mesh was "
+                                       "opened or swapped away); make B again.")
+            self.rate_label.setText("")
+        else:
+            r = self.lab.result
+            self.summary_label.setText(
+                f"{SLOT_NAMES[slots[1]]} = {KINDS[r.kind].title}, strength {r.strength}, seed "
+                f"{r.seed} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
+                f"{int((r.ground_truth >= 0).sum()):,} of {r.mesh.n_vertices:,} vertices "
+                "know their source.")
+        self._refresh_pick()
+
+    def _refresh_pick(self) -> None:
+        readout = self.lab.pick_readout()
+        if readout is None:
+            self.pick_label.setText("" if self.lab.slots() is None else
+                                    "Click a vertex to see its true correspondent and rank.")
+            return
+        pick = self.session.pick
+        here, there = SLOT_NAMES[pick.slot], SLOT_NAMES[1 - pick.slot]
+        if readout["true"] is None:
+            what = ("was removed by the perturbation" if readout["from_source"] else
+                    "was made by the perturbation")
+            self.pick_label.setText(f"<b>True correspondent</b>: none — vertex {pick.vertex} "
+                                    f"of {here} {what} and has no counterpart on {there}.")
+            return
+        text = f"<b>True correspondent</b> (ground truth): {there}, vertex {readout['true']}"
+        if readout["rank"] is not None:
+            verdict = ("<span style='color:#00a040'>a hit</span>" if readout["hit"] else
+                       "<span style='color:#c03000'>a miss</span>")
+            text += (f", rank {readout['rank']:,} of {readout['n']:,} — {verdict} within the "
+                     f"best {HIT_PERCENT:g} % ({readout['top']})")
+        self.pick_label.setText(text)
+
+
+@register_dock
+def make_perturb_dock(window) -> QDockWidget:
+    """The Perturb dock (registered with :data:`wksviewer.app.docks.DOCK_FACTORIES`)."""
+    return PerturbDock(window)
