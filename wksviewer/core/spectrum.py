@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 #: Eigenvalues at or below this fraction of the largest computed one count as zero.
 ZERO_TOLERANCE = 1e-8
 #: Bump when the meaning of a cached file changes.
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
 
 
 @dataclass(frozen=True, eq=False)

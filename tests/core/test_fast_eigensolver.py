@@ -1,0 +1,212 @@
+"""The certified fast eigensolver against dense LAPACK, analytic spectra and the fallback."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import scipy.linalg
+import trimesh
+
+from wksviewer.core import fast_eigensolver
+from wksviewer.core.eigensolvers import (DENSE_LIMIT, CertificationWarning, SOLVERS,
+                                         eigsh_lowest, solve_lowest)
+from wksviewer.core.fast_eigensolver import CertificationError, count_below, fast_lowest
+from wksviewer.core.jobs import Cancelled
+from wksviewer.core.laplacian import cotan_laplacian, lumped_mass
+from wksviewer.core.mesh import mesh_from_arrays
+from wksviewer.core.spectrum import compute_spectrum
+
+
+def operators(vertices, faces):
+    """Cotangent L and lumped M of the mesh scaled to unit area."""
+    mass = lumped_mass(vertices, faces)
+    return cotan_laplacian(vertices, faces).tocsc(), mass / mass.sum()
+
+
+def dense_reference(stiffness, mass, k):
+    return scipy.linalg.eigh(stiffness.toarray(), np.diag(mass), subset_by_index=[0, k - 1],
+                             eigvals_only=True)
+
+
+def relative_difference(evals, reference):
+    # zero modes are compared on the scale of the largest eigenvalue (as the zero test is)
+    return np.abs(evals - reference) / np.maximum(np.abs(reference), 1e-3 * reference[-1])
+
+
+def assert_eigenpairs(stiffness, mass, evals, evecs):
+    gram = evecs.T @ (mass[:, None] * evecs)
+    assert np.abs(gram - np.eye(evals.size)).max() < 1e-10
+    residual = stiffness @ evecs - (mass[:, None] * evecs) * evals
+    scale = np.maximum(np.abs(evals), 1e-3 * evals[-1]) * np.linalg.norm(mass[:, None] * evecs,
+                                                                         axis=0)
+    assert (np.linalg.norm(residual, axis=0) / scale).max() < 1e-7
+    assert (np.diff(evals) >= 0).all()
+
+
+def sphere(subdivisions=3):
+    ico = trimesh.creation.icosphere(subdivisions=subdivisions)
+    return np.asarray(ico.vertices, float), np.asarray(ico.faces, np.int64)
+
+
+def square_grid(cells=40):
+    """The unit square as a triangulated grid: a mesh with boundary."""
+    t = np.linspace(0.0, 1.0, cells + 1)
+    x, y = np.meshgrid(t, t, indexing="ij")
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
+    i, j = np.meshgrid(np.arange(cells), np.arange(cells), indexing="ij")
+    p = (i * (cells + 1) + j).ravel()
+    q, r, s = p + cells + 1, p + 1, p + cells + 2
+    faces = np.concatenate([np.stack([p, q, s], 1), np.stack([p, s, r], 1)])
+    return vertices, faces
+
+
+def three_components():
+    """Three icospheres of different sizes, apart: three zero eigenvalues."""
+    parts, faces, offset = [], [], 0
+    for radius, centre in ((1.0, 0.0), (0.7, 3.0), (1.3, 7.0)):
+        v, f = sphere(3)
+        parts.append(v * radius + [centre, 0.0, 0.0])
+        faces.append(f + offset)
+        offset += v.shape[0]
+    return np.concatenate(parts), np.concatenate(faces)
+
+
+@pytest.fixture(scope="module")
+def sphere_problem():
+    stiffness, mass = operators(*sphere(3))
+    return stiffness, mass, dense_reference(stiffness, mass, 64)
+
+
+def test_registered_and_used_by_auto_above_the_dense_limit():
+    assert SOLVERS["fast"] is fast_lowest
+    stiffness, mass = operators(*sphere(4))
+    assert stiffness.shape[0] > DENSE_LIMIT
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CertificationWarning)
+        evals, evecs, used = solve_lowest(stiffness, mass, 30)
+    assert used == "fast"
+    reference, _ = eigsh_lowest(stiffness, mass, 30)
+    assert relative_difference(evals, reference).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+
+
+def test_sphere_multiplicities_come_out_exactly(sphere_problem):
+    stiffness, mass, reference = sphere_problem
+    k = 49  # l = 0 … 6
+    evals, evecs = fast_lowest(stiffness, mass, k)
+    assert relative_difference(evals, reference[:k]).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+    # unit area: the round sphere's eigenvalues are 4π·l(l+1) with multiplicity 2l+1
+    degree = np.rint(0.5 * (np.sqrt(1.0 + 4.0 * evals / (4.0 * np.pi)) - 1.0)).astype(int)
+    assert np.bincount(degree).tolist() == [2 * l + 1 for l in range(7)]
+    analytic = 4.0 * np.pi * degree * (degree + 1.0)
+    assert np.abs(evals[1:] - analytic[1:]).max() / analytic[-1] < 0.08  # 642 vertices
+
+
+@pytest.mark.parametrize("k", [20, 37])
+def test_band_edge_inside_a_degenerate_cluster(sphere_problem, k):
+    # k = 20 cuts the l = 4 cluster (indices 16 … 24) after 4 of its 9 pairs; k = 37 cuts the
+    # l = 6 cluster (36 … 48) after one of 13, more than the guard band of 10 can hold
+    stiffness, mass, reference = sphere_problem
+    evals, evecs = fast_lowest(stiffness, mass, k)
+    assert relative_difference(evals, reference[:k]).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+    certificate = fast_eigensolver.last_certificate
+    assert certificate.count_below == certificate.returned_below >= k
+    assert reference[certificate.returned_below - 1] < certificate.count_shift
+    assert reference[certificate.returned_below] > certificate.count_shift
+    # the vectors cut out of the cluster lie in its eigenspace: none is doubled or foreign
+    first = np.searchsorted(evals, evals[-1] * (1 - 1e-3))
+    _, full = scipy.linalg.eigh(stiffness.toarray(), np.diag(mass))
+    in_cluster = np.abs(reference - evals[-1]) < 1e-3 * evals[-1]
+    basis = full[:, np.flatnonzero(in_cluster)]
+    part = evecs[:, first:]
+    projection = basis @ (basis.T @ (mass[:, None] * part))
+    assert np.abs(projection - part).max() < 1e-6 * np.abs(part).max()
+
+
+def test_mesh_with_boundary_matches_dense_and_the_neumann_square():
+    stiffness, mass = operators(*square_grid(40))
+    k = 40
+    evals, evecs = fast_lowest(stiffness, mass, k)
+    reference = dense_reference(stiffness, mass, k)
+    assert relative_difference(evals, reference).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+    # Neumann eigenvalues of the unit square: π²(i² + j²)
+    i, j = np.meshgrid(np.arange(10), np.arange(10))
+    analytic = np.sort((np.pi ** 2 * (i ** 2 + j ** 2)).ravel())[:k]
+    assert abs(evals[0]) < 1e-8 * evals[-1]
+    assert np.abs(evals[1:] - analytic[1:]).max() / analytic[-1] < 0.02
+
+
+def test_three_components_at_the_solver_and_through_compute_spectrum(tmp_path):
+    vertices, faces = three_components()
+    stiffness, mass = operators(vertices, faces)
+    k = 40
+    reference = dense_reference(stiffness, mass, k + 3)
+    evals, evecs = fast_lowest(stiffness, mass, k)
+    assert relative_difference(evals, reference[:k]).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+    assert (np.abs(evals) < 1e-8 * evals[-1]).sum() == 3
+
+    mesh = mesh_from_arrays(vertices, faces, name="three spheres")
+    assert mesh.n_vertices > DENSE_LIMIT
+    spectrum = compute_spectrum(mesh, k=k, cache=tmp_path)
+    assert spectrum.solver == "fast"
+    assert spectrum.n_components == 3
+    assert relative_difference(spectrum.evals, reference[3:k + 3]).max() < 1e-8
+
+
+def test_count_below_is_sylvesters_inertia(sphere_problem):
+    stiffness, mass, reference = sphere_problem
+    for shift in (0.5 * (reference[15] + reference[16]), 0.5 * (reference[35] + reference[36]),
+                  -1.0):
+        assert count_below(stiffness, mass, shift) == int((reference < shift).sum())
+
+
+def test_cancel_stops_it(sphere_problem):
+    stiffness, mass, _ = sphere_problem
+    calls = []
+
+    def cancel():
+        calls.append(1)
+        return len(calls) > 3
+
+    with pytest.raises(Cancelled):
+        fast_lowest(stiffness, mass, 40, cancel=cancel)
+    assert len(calls) == 4  # raised at the first check that said yes
+
+
+def test_progress_reports_the_share_of_pairs_found(sphere_problem):
+    stiffness, mass, _ = sphere_problem
+    seen = []
+    fast_lowest(stiffness, mass, 30, progress=lambda fraction, message: seen.append(fraction))
+    assert seen[0] == 0.0 and seen[-1] == 1.0
+    assert all(0.0 <= f <= 1.0 for f in seen)
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_uncertified_result_raises(sphere_problem):
+    stiffness, mass, _ = sphere_problem
+    with pytest.raises(CertificationError, match="Krylov basis"):
+        fast_lowest(stiffness, mass, 40, max_basis=45)
+
+
+def test_certification_failure_falls_back_to_eigsh_and_warns():
+    stiffness, mass = operators(*sphere(4))
+    with pytest.warns(CertificationWarning, match="could not certify"):
+        evals, evecs, used = solve_lowest(stiffness, mass, 30, solver_options={"max_basis": 40})
+    assert used.startswith("eigsh (fallback: no certificate within a Krylov basis")
+    reference, _ = eigsh_lowest(stiffness, mass, 30)
+    assert np.allclose(evals, reference, rtol=1e-12, atol=1e-9)
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+
+
+def test_bad_input_is_refused():
+    stiffness, mass = operators(*sphere(2))
+    with pytest.raises(ValueError, match="0 < k < n"):
+        fast_lowest(stiffness, mass, stiffness.shape[0])
+    with pytest.raises(ValueError, match="mass"):
+        fast_lowest(stiffness, np.zeros_like(mass), 5)

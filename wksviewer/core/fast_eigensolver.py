@@ -1,0 +1,566 @@
+"""A fast, certified solver for the lowest eigenpairs of ``L φ = λ M φ``.
+
+Block shift-invert Krylov with full M-orthogonalization in level-3 BLAS, Rayleigh–Ritz on the
+projected operator, and a certificate at the end:
+
+1. One sparse factorization of ``L − σ₀M`` (σ₀ slightly negative, so it is positive definite)
+   with SuperLU; its triangular factors are applied to whole blocks of vectors by a numba
+   kernel (SciPy's own ``SuperLU.solve`` is several times slower per right-hand side).
+2. The block Krylov basis ``V`` of ``OP = (L − σ₀M)⁻¹M`` grows block by block; every new block
+   is M-orthogonalized against all of ``V`` twice (classical Gram–Schmidt, "twice is enough")
+   and then within itself (SVQB, Stathopoulos & Wu 2002). This replaces ARPACK's level-2
+   re-orthogonalization of a 2k+1-vector basis by matrix–matrix products.
+3. The Gram–Schmidt coefficients are ``T = Vᵀ M OP V``; its largest eigenvalues θ give Ritz
+   values ``λ = σ₀ + 1/θ`` and cheap residual estimates from the Krylov relation.
+4. Certificate, computed explicitly on the returned vectors ``X``:
+
+   - residuals ``η_i = ‖L x_i − ρ_i M x_i‖_{M⁻¹}`` with Rayleigh quotients ``ρ_i`` and
+     ``‖x_i‖_M = 1``; every interval ``[ρ_i − η_i, ρ_i + η_i]`` holds an eigenvalue, so
+     ``η_i ≤ tolerance · ρ_i`` bounds the relative eigenvalue error by ``tolerance``;
+   - ``‖XᵀMX − I‖_∞`` small, so the ``j`` pairs are ``j`` distinct eigenpairs;
+   - Sylvester's law of inertia: the number of negative pivots of an LDLᵀ factorization of
+     ``L − σ_c M``, with σ_c in a clear gap just above the returned eigenvalues, is the number
+     of eigenvalues below σ_c; it must equal ``j``. So none is missing or doubled, even when
+     the k-th eigenvalue sits inside a degenerate cluster (the gap is then searched above the
+     whole cluster).
+
+Whatever cannot be certified raises :class:`CertificationError`;
+:func:`wksviewer.core.eigensolvers.solve_lowest` then falls back to SciPy's ``eigsh`` with a
+:class:`CertificationWarning`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .jobs import CancelFn, ProgressFn, check_cancel, no_progress
+
+try:
+    from threadpoolctl import ThreadpoolController
+except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+    ThreadpoolController = None
+
+__all__ = ["fast_lowest", "CertificationError", "CertificationWarning", "Certificate",
+           "HAVE_NUMBA"]
+
+
+class CertificationError(RuntimeError):
+    """The fast solver could not prove its result; ``reason`` says why in a few words."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+class CertificationWarning(UserWarning):
+    """The fast eigensolver could not certify its result and SciPy's eigsh was used instead."""
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What :func:`fast_lowest` proved about its result (``info`` of the last call).
+
+    Attributes
+    ----------
+    count_shift : float
+        σ_c of the inertia count.
+    count_below : int
+        Eigenvalues below σ_c according to the inertia of ``L − σ_c M``.
+    returned_below : int
+        Computed eigenpairs below σ_c (at least ``k``); equal to ``count_below``.
+    max_relative_residual : float
+        ``max_i η_i / ρ_i`` (M⁻¹-norm residual over Rayleigh quotient).
+    orthogonality : float
+        ``‖XᵀMX − I‖_∞`` of the computed eigenvectors.
+    basis_size : int
+        Krylov basis dimension used.
+    solves : int
+        Linear solves with the factorization of ``L − σ₀M`` (one per vector).
+    """
+
+    count_shift: float
+    count_below: int
+    returned_below: int
+    max_relative_residual: float
+    orthogonality: float
+    basis_size: int
+    solves: int
+
+
+#: Relative M⁻¹-norm residual every returned pair must reach; it bounds the relative
+#: eigenvalue error (a rigorous bound, usually pessimistic by many orders of magnitude).
+TOLERANCE = 1e-9
+#: Relative gap between consecutive eigenvalues that may hold the inertia shift σ_c.
+GAP = 1e-5
+#: Largest tolerated ‖XᵀMX − I‖_∞.
+ORTHOGONALITY = 1e-8
+#: Largest tolerated backward error of the inertia factorization.
+BACKWARD_ERROR = 1e-10
+
+try:  # numba is a dependency; without it SciPy's slower SuperLU.solve is used
+    import numba
+
+    @numba.njit(parallel=True, cache=True, fastmath=False)
+    def _lu_solve_kernel(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, u_diag, row_perm, col_perm,
+                         rhs, out, tile):
+        # Pr A Pc = L U with L unit lower and U upper, both CSC without their diagonals.
+        # Each thread takes a tile of right-hand sides; the inner loop runs along a
+        # contiguous row of the tile, so one pass over the factor serves `tile` vectors.
+        n, b = rhs.shape
+        tiles = (b + tile - 1) // tile
+        for t in numba.prange(tiles):
+            c0 = t * tile
+            w = min(b, c0 + tile) - c0
+            y = np.empty((n, w))
+            for i in range(n):
+                r = row_perm[i]
+                for q in range(w):
+                    y[r, q] = rhs[i, c0 + q]
+            pivot = np.empty(w)
+            for j in range(n):
+                for q in range(w):
+                    pivot[q] = y[j, q]
+                for p in range(l_ptr[j], l_ptr[j + 1]):
+                    i = l_idx[p]
+                    v = l_val[p]
+                    for q in range(w):
+                        y[i, q] -= v * pivot[q]
+            for j in range(n - 1, -1, -1):
+                inverse = 1.0 / u_diag[j]
+                for q in range(w):
+                    pivot[q] = y[j, q] * inverse
+                    y[j, q] = pivot[q]
+                for p in range(u_ptr[j], u_ptr[j + 1]):
+                    i = u_idx[p]
+                    v = u_val[p]
+                    for q in range(w):
+                        y[i, q] -= v * pivot[q]
+            for i in range(n):
+                r = col_perm[i]
+                for q in range(w):
+                    out[i, c0 + q] = y[r, q]
+
+    HAVE_NUMBA = True
+except Exception:  # pragma: no cover - exercised only without numba
+    HAVE_NUMBA = False
+
+
+_controller = None
+
+
+def _serial_blas():
+    """A context with one BLAS thread, for the many small dense operations.
+
+    Measured here (2 cores shared with other jobs): a 16-column SVQB took 0.4 s with two
+    OpenBLAS threads and 2 ms with one, and the whole solve went from 66 s to 3 s, because
+    threads that wait for each other on tiny products lose their time slices. Large
+    products (the basis against a block) keep the default thread count.
+    """
+    global _controller
+    if ThreadpoolController is None:  # pragma: no cover
+        return contextlib.nullcontext()
+    if _controller is None:
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1, user_api="blas")
+
+
+def _superlu(matrix: sp.csc_matrix):
+    # Symmetric mode: one fill-reducing ordering of A + Aᵀ for rows and columns and the
+    # diagonal always taken as pivot (threshold 0), i.e. A = P L D Lᵀ Pᵀ with U = D Lᵀ.
+    # Where a zero pivot forces an off-diagonal one, perm_r differs from perm_c.
+    return spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                     options={"SymmetricMode": True})
+
+
+class _Factorization:
+    """``(L − σM)⁻¹`` applied to blocks, from SuperLU's factors."""
+
+    def __init__(self, matrix: sp.csc_matrix):
+        lu = _superlu(matrix)
+        self.n = matrix.shape[0]
+        if HAVE_NUMBA:
+            lower = sp.tril(lu.L, -1, format="csc")
+            upper = sp.triu(lu.U, 1, format="csc")
+            self._arrays = (lower.indptr, lower.indices, lower.data, upper.indptr,
+                            upper.indices, upper.data, np.ascontiguousarray(lu.U.diagonal()),
+                            np.ascontiguousarray(lu.perm_r), np.ascontiguousarray(lu.perm_c))
+            self._lu = None  # SuperLU's own copy of the factors is freed
+        else:  # pragma: no cover
+            self._lu = lu
+        self.threads = numba.get_num_threads() if HAVE_NUMBA else 1
+
+    def solve(self, rhs: np.ndarray, cancel: Optional[CancelFn]) -> np.ndarray:
+        """``(n, b)`` solutions; cancel is checked between groups of at most 64 vectors."""
+        rhs = np.ascontiguousarray(rhs, dtype=np.float64)
+        out = np.empty_like(rhs)
+        b = rhs.shape[1]
+        group = 16 * self.threads
+        tile = 16
+        for start in range(0, b, group):
+            check_cancel(cancel)
+            stop = min(b, start + group)
+            if self._lu is None:
+                part = np.ascontiguousarray(rhs[:, start:stop])
+                result = np.empty_like(part)
+                tile = max(1, min(16, -(-(stop - start) // self.threads)))
+                _lu_solve_kernel(*self._arrays, part, result, tile)
+                out[:, start:stop] = result
+            else:  # pragma: no cover
+                out[:, start:stop] = self._lu.solve(rhs[:, start:stop])
+        return out
+
+
+def count_below(stiffness: sp.spmatrix, mass: np.ndarray, shift: float,
+                rng: Optional[np.random.Generator] = None) -> int:
+    """Number of eigenvalues of ``L φ = λ M φ`` below ``shift`` (Sylvester's law of inertia).
+
+    Counts the negative pivots of a symmetric (diagonal-pivot) factorization of ``L − σM``.
+
+    Raises
+    ------
+    CertificationError
+        If the factorization had to pivot off the diagonal (then it is no congruence) or its
+        backward error on a random system is too large to trust the signs.
+    """
+    matrix = (stiffness - shift * sp.diags(mass)).tocsc()
+    lu = _superlu(matrix)
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise CertificationError(f"the factorization of L - {shift:.6g} M pivoted off the "
+                                 "diagonal, so its inertia is unknown")
+    rng = rng or np.random.default_rng(0)
+    x = rng.standard_normal(matrix.shape[0])
+    b = matrix @ x
+    y = lu.solve(b)
+    scale = abs(matrix).sum(axis=1).max() * np.abs(y).max() + np.abs(b).max()
+    error = np.abs(matrix @ y - b).max() / scale
+    if not error <= BACKWARD_ERROR:
+        raise CertificationError(f"the inertia factorization is unstable (backward error "
+                                 f"{error:.1e})")
+    return int((lu.U.diagonal() < 0).sum())
+
+
+def _svqb(W: np.ndarray, mass: np.ndarray):
+    """M-orthonormalize the columns of W within themselves: ``W ≈ Q R``.
+
+    Returns ``Q`` (n, r) and ``R`` (r, b) with r ≤ b; directions whose share of the
+    column-normalized Gram matrix is below 1e-12 are dropped (they are numerically in the
+    span of the others).
+    """
+    gram = W.T @ (mass[:, None] * W)
+    gram = 0.5 * (gram + gram.T)
+    norms = np.sqrt(np.maximum(np.diag(gram), 0.0))
+    live = norms > 0
+    scale = np.where(live, 1.0 / np.where(live, norms, 1.0), 0.0)
+    s, U = np.linalg.eigh(gram * scale[:, None] * scale[None, :])
+    keep = s > 1e-12 * max(s.max(), np.finfo(float).tiny)
+    s, U = s[keep], U[:, keep]
+    Q = W @ (scale[:, None] * U / np.sqrt(s)[None, :])
+    R = (np.sqrt(s)[:, None] * U.T) * norms[None, :]
+    return Q, R
+
+
+def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recent: int = 0):
+    """M-orthonormalize ``W`` against ``V[:, :m]`` and within itself.
+
+    The last ``recent`` columns of V are projected out first, twice: in a Krylov basis they
+    hold almost all of ``W``'s component in span(V) (the block three-term recurrence), so
+    one full pass usually suffices after that; a column that still loses more than half of
+    its norm in a full pass gets another ("twice is enough").
+
+    Returns ``Q`` (n, r), ``C`` (m, b), ``R`` (r, b) with ``W ≈ V C + Q R``. Columns that lose
+    all but 1e-10 of their norm lie in span(V) to working precision and are dropped.
+    """
+    b = W.shape[1]
+    C = np.zeros((m, b))
+
+    def norms(A):
+        return np.sqrt(np.einsum("ij,ij,i->j", A, A, mass))
+
+    first = norms(W)
+    if m:
+        recent = min(recent, m)
+        if recent:
+            local = V[:, m - recent:m]
+            with _serial_blas():
+                for _ in range(2):
+                    step = local.T @ (mass[:, None] * W)
+                    W = W - local @ step
+                    C[m - recent:] += step
+        basis = V[:, :m]
+        for _ in range(3):
+            before = norms(W)
+            step = basis.T @ (mass[:, None] * W)
+            W = W - basis @ step
+            C += step
+            if (norms(W) > 0.5 * before).all():
+                break
+    after = norms(W)
+    alive = after > 1e-10 * np.maximum(first, np.finfo(float).tiny)
+    with _serial_blas():
+        Q, R_alive = _svqb(W[:, alive], mass)
+        # a second pass repairs the orthonormality lost to an ill-conditioned block
+        Q, R2 = _svqb(Q, mass)
+    R = np.zeros((Q.shape[1], b))
+    R[:, alive] = R2 @ R_alive
+    return Q, C, R
+
+
+def _residuals(stiffness, mass, X, chunk=64):
+    """Rayleigh quotients and residual norms of the columns of X, a chunk at a time.
+
+    Returns
+    -------
+    rho : (j,) Rayleigh quotients ``xᵀLx / xᵀMx``
+    eta : (j,) ``‖Lx − ρMx‖_{M⁻¹} / ‖x‖_M``
+    relative_2 : (j,) ``‖Lx − ρMx‖₂ / (|ρ| ‖Mx‖₂)``, the benchmark's measure
+    """
+    j = X.shape[1]
+    rho, eta, rel2 = np.empty(j), np.empty(j), np.empty(j)
+    for start in range(0, j, chunk):
+        block = X[:, start:start + chunk]
+        LX = stiffness @ block
+        MX = mass[:, None] * block
+        xmx = np.einsum("ij,ij->j", block, MX)
+        r = np.einsum("ij,ij->j", block, LX) / xmx
+        Rm = LX - MX * r[None, :]
+        sl = slice(start, start + block.shape[1])
+        rho[sl] = r
+        eta[sl] = np.sqrt(np.einsum("ij,ij,i->j", Rm, Rm, 1.0 / mass) / xmx)
+        rel2[sl] = np.linalg.norm(Rm, axis=0) / (np.abs(r) * np.linalg.norm(MX, axis=0))
+    return rho, eta, rel2
+
+
+#: the certificate of the last successful call, for benchmarks and the curious
+last_certificate: Optional[Certificate] = None
+
+
+def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
+                progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None, *,
+                block_size: Optional[int] = None, max_basis: Optional[int] = None,
+                tolerance: float = TOLERANCE, seed: int = 0):
+    """The ``k`` lowest eigenpairs of ``L φ = λ M φ``, certified (see the module docstring).
+
+    Parameters
+    ----------
+    stiffness : (n, n) sparse, symmetric positive semi-definite
+    mass : (n,) float, positive (the lumped mass matrix's diagonal)
+    k : int, 0 < k < n
+    progress : callable(fraction, message), optional
+        The fraction is the share of the k eigenpairs converged so far.
+    cancel : callable() -> bool, optional
+        Checked between groups of at most 64 linear solves and between basis blocks.
+    block_size : int, optional
+        Vectors added to the Krylov basis per step (default from k).
+    max_basis : int, optional
+        Largest Krylov basis; reaching it without a certificate raises CertificationError.
+    tolerance : float
+        Required ``η_i / ρ_i``; bounds the relative eigenvalue error.
+    seed : int
+        Seed of the random starting block (results are reproducible).
+
+    Returns
+    -------
+    evals : (k,) float64 ascending
+    evecs : (n, k) float64, M-orthonormal
+
+    Raises
+    ------
+    CertificationError
+        When the result cannot be certified; nothing uncertified is ever returned.
+    wksviewer.core.jobs.Cancelled
+    """
+    global last_certificate
+    progress = progress or no_progress
+    stiffness = sp.csc_matrix(stiffness, dtype=np.float64)
+    mass = np.asarray(mass, dtype=np.float64)
+    n = stiffness.shape[0]
+    if stiffness.shape != (n, n) or mass.shape != (n,):
+        raise ValueError(f"need an (n, n) stiffness and (n,) mass, got {stiffness.shape} and "
+                         f"{mass.shape}")
+    if not 0 < k < n:
+        raise ValueError(f"need 0 < k < n, got k={k} for n={n}")
+    if not (mass > 0).all():
+        raise ValueError("the mass must be positive on every unknown")
+    rng = np.random.default_rng(seed)
+
+    # σ₀ below 0 by about the first non-zero eigenvalue of a sphere of the same area (Weyl:
+    # λ_j ≈ 4πj / area). A σ₀ much closer to 0 would blow the zero modes up by 1/|σ₀| in
+    # every block and leave their rounding errors in all the others.
+    shift = -2.0 * math.pi / float(mass.sum())
+    guard = max(10, k // 10)
+    wanted = min(k + guard, n - 1)
+    # Block Krylov converges in fewer vectors with small blocks, BLAS and the solve kernel
+    # are faster with big ones; 16 is the measured balance (5k vertices, k = 100: 376, 496
+    # and 736 vectors for blocks of 8, 16 and 32).
+    b = block_size or int(min(16, max(4, k // 4)))
+    b = max(1, min(b, n))
+    if max_basis is None:
+        # measured need: wanted + (2 … 3)·b·√wanted vectors
+        max_basis = int(wanted + 3.5 * b * math.sqrt(wanted)) + 2 * b
+    max_basis = max(1, min(int(max_basis), n))
+
+    check_cancel(cancel)
+    progress(0.0, "factorizing L - σM")
+    factorization = _cancellable(
+        lambda: _Factorization((stiffness - shift * sp.diags(mass)).tocsc()), cancel)
+
+    V = np.empty((n, max_basis), order="F")
+    T = np.zeros((max_basis, max_basis))
+    start, _, _ = _orthonormalize(V, 0, rng.standard_normal((n, b)), mass)
+    V[:, :start.shape[1]] = start
+    m, last = start.shape[1], start.shape[1]  # basis size, size of the newest block
+    solves = 0
+    estimate_tolerance = tolerance
+    failures = []
+    converged = 0
+    next_check = min(wanted + b, max_basis)
+    previous = None  # (m, log estimate of the last wanted pair) at the previous check
+    while True:
+        check_cancel(cancel)
+        block = V[:, m - last:m]
+        W = factorization.solve(mass[:, None] * block, cancel)
+        solves += last
+        Q, C, R = _orthonormalize(V, m, W, mass, recent=2 * b)
+        T[:m, m - last:m] = C
+        room = max_basis - m
+        if Q.shape[1] < b and room > Q.shape[1]:
+            # the Krylov space is (nearly) invariant: continue it with random directions
+            extra = min(b - Q.shape[1], room - Q.shape[1])
+            V[:, m:m + Q.shape[1]] = Q
+            filler, _, _ = _orthonormalize(V, m + Q.shape[1], rng.standard_normal((n, extra)),
+                                           mass)
+            Q = np.hstack([Q, filler])
+            R = np.vstack([R, np.zeros((filler.shape[1], R.shape[1]))])
+        full = m + Q.shape[1] > max_basis or Q.shape[1] == 0
+
+        # Rayleigh–Ritz on T = Vᵀ M OP V; residual estimate from OP V = V T + Q R E_lastᵀ.
+        # The m×m eigenproblem costs about as much as a block of solves, so it is solved
+        # where the convergence of the last wanted pair, extrapolated, says it is worth it.
+        if m >= next_check or full:
+            nw = min(wanted, m)
+            Tm = T[:m, :m]
+            Tm = 0.5 * (Tm + Tm.T)
+            with _serial_blas():
+                theta, Y = scipy.linalg.eigh(Tm, subset_by_index=[m - nw, m - 1],
+                                             overwrite_a=True, check_finite=False)
+            theta, Y = theta[::-1], Y[:, ::-1]
+            estimate = np.linalg.norm(R @ Y[m - last:m, :], axis=0) / np.abs(theta)
+            ritz = shift + 1.0 / theta
+            good = estimate <= estimate_tolerance
+            converged = int(np.argmin(good)) if not good.all() else nw
+            progress(0.95 * min(converged, k) / k,
+                     f"block Krylov: {min(converged, k)} of {k} eigenpairs converged "
+                     f"(basis {m})")
+            edge = _gap_above(ritz, k, converged)
+            if edge is None and converged == nw and wanted < n - 1:
+                wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
+            if edge is not None:
+                result = _certify(stiffness, mass, V, m, Y, ritz, k, edge, tolerance, rng,
+                                  cancel, solves)
+                if isinstance(result, str):
+                    failures.append(result)
+                    # the estimate was optimistic: ask it for more and keep building
+                    estimate_tolerance /= 100.0
+                    if len(failures) >= 3:
+                        raise CertificationError("; ".join(failures))
+                else:
+                    evals, evecs, certificate = result
+                    last_certificate = certificate
+                    progress(1.0, f"{k} eigenpairs certified (basis {m}, {solves} solves)")
+                    return evals, evecs
+            tail = math.log(max(estimate[nw - 1], 1e-300))
+            step = max(b, m // 8)
+            if previous is not None and tail < previous[1] and edge is None:
+                rate = (previous[1] - tail) / (m - previous[0])
+                step = int(np.clip((tail - math.log(estimate_tolerance)) / rate, b, m // 4))
+            previous = (m, tail)
+            next_check = m + step if edge is None else m + b
+
+        if full:
+            reason = (f"no certificate within a Krylov basis of {m} vectors "
+                      f"({min(converged, k)} of {k} eigenpairs converged")
+            reason += f"; {failures[-1]})" if failures else ")"
+            raise CertificationError(reason)
+        last = Q.shape[1]
+        V[:, m:m + last] = Q
+        T[m:m + last, m - R.shape[1]:m] = R
+        m += last
+
+
+def _cancellable(work, cancel: Optional[CancelFn], poll: float = 0.05):
+    """Run ``work()`` (a sparse factorization, which releases the GIL) in a thread and poll
+    ``cancel`` meanwhile, so that a cancel is honoured within ``poll`` seconds. A cancelled
+    factorization finishes in the background and is thrown away."""
+    if cancel is None:
+        return work()
+    outcome = {}
+
+    def run():
+        try:
+            outcome["value"] = work()
+        except BaseException as exc:  # handed to the caller below
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, name="wksviewer-factorization", daemon=True)
+    thread.start()
+    while thread.is_alive():
+        thread.join(poll)
+        check_cancel(cancel)
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["value"]
+
+
+def _gap_above(ritz: np.ndarray, k: int, converged: int) -> Optional[int]:
+    """Smallest ``j ≥ k`` with a relative gap between converged Ritz values j and j + 1."""
+    for j in range(k, converged):
+        low, high = ritz[j - 1], ritz[j]
+        if high - low > GAP * max(abs(high), abs(low)):
+            return j
+    return None
+
+
+def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves):
+    """Explicit residuals, orthonormality and the inertia count for the lowest ``j`` pairs.
+
+    Returns ``(evals, evecs, Certificate)`` or a string saying what failed.
+    """
+    check_cancel(cancel)
+    X = V[:, :m] @ Y[:, :j]
+    rho, eta, _ = _residuals(stiffness, mass, X)
+    check_cancel(cancel)
+    # zero modes (one per component) reach only an absolute accuracy of about eps·λ_max;
+    # measured against 1e-3 of the top eigenvalue they still sit far below any zero test
+    floor = 1e-3 * abs(rho).max()
+    relative = eta / np.maximum(np.abs(rho), floor)
+    worst = float(relative.max())
+    if not worst <= tolerance:
+        return f"residual {worst:.1e} above {tolerance:.0e}"
+    order = np.argsort(rho, kind="stable")
+    rho, X, eta = rho[order], X[:, order], eta[order]
+    gram = X.T @ (mass[:, None] * X)
+    orthogonality = float(np.abs(gram - np.eye(j)).max())
+    if not orthogonality <= ORTHOGONALITY:
+        return f"eigenvectors not M-orthonormal ({orthogonality:.1e})"
+    count_shift = 0.5 * (rho[-1] + ritz[j])
+    # every eigenvalue matched to a Ritz value lies within this of it (Kahan's theorem)
+    spread = float(np.sqrt((eta ** 2).sum()))
+    if not count_shift - rho[-1] > spread:
+        return "the gap above the computed eigenvalues is too small to count in"
+    check_cancel(cancel)
+    below = _cancellable(lambda: count_below(stiffness, mass, count_shift, rng), cancel)
+    if below != j:
+        what = "missing" if below > j else "spurious"
+        return (f"inertia counts {below} eigenvalues below {count_shift:.6g}, {j} were "
+                f"computed ({what})")
+    certificate = Certificate(float(count_shift), below, j, worst, orthogonality, m, solves)
+    return rho[:k], np.ascontiguousarray(X[:, :k]), certificate
