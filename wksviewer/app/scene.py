@@ -21,8 +21,8 @@ import vtk
 __all__ = ["Scene", "world_to_display", "SURFACE_COLOR"]
 
 SURFACE_COLOR = "#d8d8d8"
-PICK_COLOR = "#ffffff"
-BEST_COLOR = "#ffd400"
+PICK_COLOR = "#ff2bd6"
+BEST_COLOR = "#ffffff"
 TRUE_COLOR = "#00e05a"
 #: A press and release further apart than this (pixels) is a drag, not a pick.
 CLICK_TOLERANCE = 3
@@ -81,9 +81,13 @@ class Scene:
         Called when a left click without drag lands on a surface.
     """
 
-    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None):
+    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None,
+                 request_render: Optional[Callable[[], None]] = None):
         self.plotter = plotter
         self.on_pick = on_pick
+        # software rendering costs ~0.1 s a frame: a caller may coalesce the frames asked for
+        # while it updates (the window does); render() itself always renders now
+        self.request_render = request_render or self.render
         self.renderers = [plotter.renderers[0], plotter.renderers[1]]
         self.meshes = [None, None]
         self.surfaces: list[Optional[pv.PolyData]] = [None, None]
@@ -92,7 +96,11 @@ class Scene:
         self.log_scale = True
         self.colormap = "turbo"
         self.lut = _lookup_table(self.colormap)
+        # the k matches span a narrow part of the surface range; their own table spreads
+        # them from best (blue) to k-th (red)
+        self.match_lut = _lookup_table(self.colormap)
         self.scalar_range = (1.0, 2.0)
+        self.match_range = (0.0, 1.0)
         self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
         self._line_source = None  # (slot, xyz) of the picked vertex
         self._line_target_slot = None
@@ -117,7 +125,7 @@ class Scene:
         actor.SetVisibility(False)
         if scalars:
             mapper = actor.GetMapper()
-            mapper.SetLookupTable(self.lut)
+            mapper.SetLookupTable(self.match_lut)
             mapper.UseLookupTableScalarRangeOn()
             mapper.SetScalarModeToUsePointFieldData()
             mapper.SelectColorArray("distance")
@@ -127,8 +135,8 @@ class Scene:
         self.pick_markers = [self._marker(s, "pick", PICK_COLOR, 18) for s in (0, 1)]
         self.match_markers = [self._marker(s, "matches", "white", 9, scalars=True)
                               for s in (0, 1)]
-        self.best_markers = [self._marker(s, "best", BEST_COLOR, 20) for s in (0, 1)]
-        self.true_markers = [self._marker(s, "true", TRUE_COLOR, 16) for s in (0, 1)]
+        self.best_markers = [self._marker(s, "best", BEST_COLOR, 17) for s in (0, 1)]
+        self.true_markers = [self._marker(s, "true", TRUE_COLOR, 15) for s in (0, 1)]
 
     def _build_overlay(self) -> None:
         window = self.plotter.ren_win
@@ -147,7 +155,7 @@ class Scene:
             poly.SetLines(vtk.vtkCellArray())
             mapper = vtk.vtkPolyDataMapper2D()
             mapper.SetInputData(poly)
-            mapper.SetLookupTable(self.lut)
+            mapper.SetLookupTable(self.match_lut)
             mapper.UseLookupTableScalarRangeOn()
             mapper.SetScalarModeToUseCellData()
             actor = vtk.vtkActor2D()
@@ -158,17 +166,18 @@ class Scene:
             overlay.AddViewProp(actor)
             return poly, actor
 
-        self.lines, self.lines_actor = line_actor(1.6)
-        self.best_line, self.best_line_actor = line_actor(4.0)
+        self.best_line, self.best_line_actor = line_actor(5.0)  # drawn first: under the rest
+        self.lines, self.lines_actor = line_actor(1.5)
         self.best_line_actor.GetMapper().ScalarVisibilityOff()
         self.best_line_actor.GetProperty().SetColor(pv.Color(BEST_COLOR).float_rgb)
 
         bar = vtk.vtkScalarBarActor()
         bar.SetLookupTable(self.lut)
         bar.SetOrientationToHorizontal()
-        bar.SetPosition(0.3, 0.015)
+        bar.SetPosition(0.3, 0.01)
         bar.SetWidth(0.4)
-        bar.SetHeight(0.085)
+        bar.SetHeight(0.1)
+        bar.SetTextPositionToPrecedeScalarBar()
         bar.SetNumberOfLabels(5)
         bar.SetLabelFormat("%.3g")
         bar.SetTitle("feature distance")
@@ -191,8 +200,11 @@ class Scene:
         self.picker = vtk.vtkCellPicker()
         self.picker.SetTolerance(0.0005)
         self.picker.PickFromListOn()
-        interactor.AddObserver("LeftButtonPressEvent", self._on_press)
-        interactor.AddObserver("LeftButtonReleaseEvent", self._on_release)
+        # On the style, not the interactor: a press makes the style grab the focus, and from
+        # then on only the style hears the mouse (vtkSubjectHelper's focus), release included.
+        style = interactor.GetInteractorStyle()
+        style.AddObserver("LeftButtonPressEvent", self._on_press)
+        style.AddObserver("LeftButtonReleaseEvent", self._on_release)
         # VTK's own one-letter keys (w: wireframe, e/q: exit, …) and pyvista's would fight the
         # window's shortcuts; the window offers what matters through its menus.
         interactor.RemoveObservers("CharEvent")
@@ -200,12 +212,12 @@ class Scene:
 
     # ------------------------------------------------------------------ picking
 
-    def _on_press(self, interactor, _event) -> None:
-        self._press_position = interactor.GetEventPosition()
+    def _on_press(self, _style, _event) -> None:
+        self._press_position = self.plotter.iren.interactor.GetEventPosition()
 
-    def _on_release(self, interactor, _event) -> None:
+    def _on_release(self, _style, _event) -> None:
         start, self._press_position = self._press_position, None
-        x, y = interactor.GetEventPosition()
+        x, y = self.plotter.iren.interactor.GetEventPosition()
         if start is None or abs(x - start[0]) > CLICK_TOLERANCE or \
                 abs(y - start[1]) > CLICK_TOLERANCE:
             return  # a drag: the camera moved, nothing is picked
@@ -334,6 +346,10 @@ class Scene:
             self._line_target_slot = matches.target
             self._line_ends = ends
             self._line_distances = np.asarray(matches.distances, np.float64)
+            low, high = float(matches.distances[0]), float(matches.distances[-1])
+            self.match_range = (low, high if high > low else low + 1e-12)
+            self.match_lut.SetRange(*self.match_range)
+            self.match_lut.Modified()
             self.line_targets = np.asarray(matches.indices, np.int64).copy()
             if true_vertex is not None:
                 poly, actor = self.true_markers[matches.target]
@@ -392,10 +408,11 @@ class Scene:
 
     def set_colormap(self, name: str) -> None:
         fresh = _lookup_table(name)
-        for i in range(256):
-            self.lut.SetTableValue(i, *fresh.GetTableValue(i))
+        for table in (self.lut, self.match_lut):
+            for i in range(256):
+                table.SetTableValue(i, *fresh.GetTableValue(i))
+            table.Modified()
         self.colormap = name
-        self.lut.Modified()
 
     def set_log_scale(self, log_scale: bool) -> None:
         self.log_scale = bool(log_scale)
@@ -423,7 +440,13 @@ class Scene:
         return [low[0], high[0], low[1], high[1], low[2], high[2]]
 
     def reset_view(self) -> None:
-        """Fit the meshes: in linked mode both viewports share one camera fitting both meshes."""
+        """Front view (looking down −z, y up: how most scanned shapes are stored), fitting the
+        meshes; in linked mode one camera fits both."""
+        for renderer in self.renderers[: 1 if self.linked else 2]:
+            camera = renderer.GetActiveCamera()
+            camera.SetFocalPoint(0, 0, 0)
+            camera.SetPosition(0, 0, 1)
+            camera.SetViewUp(0, 1, 0)
         if self.linked:
             bounds = self._bounds()
             if bounds is not None:
@@ -436,9 +459,7 @@ class Scene:
                     low, high = v.min(axis=0), v.max(axis=0)
                     bounds = [low[0], high[0], low[1], high[1], low[2], high[2]]
                     renderer.ResetCamera(bounds)
-        for renderer in self.renderers:
-            renderer.ResetCameraClippingRange()
-        self.render()
+        self.request_render()
 
     def set_linked(self, linked: bool) -> None:
         """Share one camera between A and B (linked) or give B its own copy (free)."""
@@ -447,11 +468,17 @@ class Scene:
             self.renderers[1].camera = self.renderers[0].camera
         else:
             self.renderers[1].camera = self.renderers[0].camera.copy()
-        self.render()
+        self.request_render()
 
     def render(self) -> None:
+        """Render now (tests and screenshots want the frame; others use request_render)."""
+        bounds = self._bounds()
         for renderer in self.renderers:
-            renderer.ResetCameraClippingRange()
+            # a linked camera must not clip the other mesh: fit the clipping range to both
+            if self.linked and bounds is not None:
+                renderer.ResetCameraClippingRange(bounds)
+            else:
+                renderer.ResetCameraClippingRange()
         self.plotter.render()
 
     def screenshot(self) -> np.ndarray:

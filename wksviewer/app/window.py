@@ -74,9 +74,13 @@ class MainWindow(QMainWindow):
     session : Session, optional
     settings : QSettings, optional
         Where File → Recent is kept (the user's settings by default).
+    dock_factories : list of callables, optional
+        The extra docks to add; by default every module of :mod:`wksviewer.app.panels` is
+        imported and :data:`~.docks.DOCK_FACTORIES` is used.
     """
 
-    def __init__(self, session: Optional[Session] = None, settings: Optional[QSettings] = None):
+    def __init__(self, session: Optional[Session] = None, settings: Optional[QSettings] = None,
+                 dock_factories=None):
         super().__init__()
         self.setWindowTitle("wksviewer")
         self.resize(1400, 820)
@@ -92,14 +96,15 @@ class MainWindow(QMainWindow):
         self._menus: dict[str, QMenu] = {}
 
         self._build_central()
-        self.scene = Scene(self.viewports, on_pick=self._on_scene_pick)
+        self.scene = Scene(self.viewports, on_pick=self._on_scene_pick,
+                           request_render=self.request_render)
         self._build_status_bar()
         self._build_actions()
         self._build_menus()
         self.docks: list[QDockWidget] = []
         self._add_dock(self._make_steer_dock())
         self._add_dock(self._make_pick_dock())
-        self._add_extension_docks()
+        self._add_extension_docks(dock_factories)
         self._connect_session()
         self._update_titles()
         self._update_info()
@@ -222,19 +227,21 @@ class MainWindow(QMainWindow):
         self.view_menu.addAction(dock.toggleViewAction())
         self.docks.append(dock)
 
-    def _add_extension_docks(self) -> None:
+    def _add_extension_docks(self, factories=None) -> None:
         """Import the modules of :mod:`wksviewer.app.panels` (they register factories), then
-        add every dock of :data:`~.docks.DOCK_FACTORIES`."""
-        from . import panels
-
+        add every dock of :data:`~.docks.DOCK_FACTORIES` (or of ``factories``)."""
         problems = []
-        for info in pkgutil.iter_modules(panels.__path__):
-            try:
-                importlib.import_module(f"{panels.__name__}.{info.name}")
-            except Exception as exc:  # noqa: BLE001 - a broken panel must not stop the app
-                log.exception("panel module %s failed to import", info.name)
-                problems.append(f"{info.name}: {exc}")
-        for factory in DOCK_FACTORIES:
+        if factories is None:
+            from . import panels
+
+            for info in pkgutil.iter_modules(panels.__path__):
+                try:
+                    importlib.import_module(f"{panels.__name__}.{info.name}")
+                except Exception as exc:  # noqa: BLE001 - a broken panel must not stop the app
+                    log.exception("panel module %s failed to import", info.name)
+                    problems.append(f"{info.name}: {exc}")
+            factories = DOCK_FACTORIES
+        for factory in list(factories):
             try:
                 dock = factory(self)
             except Exception as exc:  # noqa: BLE001
@@ -265,6 +272,7 @@ class MainWindow(QMainWindow):
         self.band_label = QLabel("Energy band (log E)", body)
         self.band_slider = QLabeledDoubleRangeSlider(Qt.Horizontal, body)
         self.band_slider.setDecimals(2)
+        self.band_slider.setEdgeLabelMode(QLabeledDoubleRangeSlider.EdgeLabelMode.NoLabel)
         self.band_slider.setToolTip("The energies (or times) eq. (11) sums over")
         self._throttled_band = qthrottled(self._apply_band, timeout=DISTANCE_THROTTLE_MS,
                                           parent=self)
@@ -490,8 +498,9 @@ class MainWindow(QMainWindow):
                 lines.append(f"<b>Best match</b>: {other}, vertex {info['best']} "
                              f"(distance {info['best_distance']:.4g})")
                 k = s.matches.indices.size
-                lines.append(f"{k} match line{'s' if k != 1 else ''} drawn, "
-                             f"{s.matches.distances[0]:.3g} … {s.matches.distances[-1]:.3g}")
+                lines.append(f"{k} match line{'s' if k != 1 else ''}: blue = best "
+                             f"({s.matches.distances[0]:.3g}) … red = k-th "
+                             f"({s.matches.distances[-1]:.3g}); white = best match")
             if info["true"] is not None:
                 how = "file" if s.correspondence is not None else "vertex order"
                 text = f"<b>True correspondent</b> ({how}): vertex {info['true']}"

@@ -1,0 +1,285 @@
+"""The viewer driven as a user drives it, on a real window under Xvfb."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
+from qtpy.QtGui import QDropEvent, QImage
+
+from wksviewer.app import workers
+from wksviewer.core import compute_descriptors
+
+from .conftest import click_vertex, display_point, settle, visible_vertex, wait_ready
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def make_window(make_window):
+    """The viewer alone: the panels of other modules test themselves (and cost seconds)."""
+    def make(**kwargs):
+        kwargs.setdefault("dock_factories", [])
+        return make_window(**kwargs)
+
+    return make
+
+
+@pytest.fixture
+def two(make_window, meshes, spectra, qtbot):
+    """A window with A and B open (through the command line's code path) and ready."""
+    window = make_window()
+    window.open_paths([meshes["a"], meshes["b"]])
+    wait_ready(qtbot, window)
+    settle(qtbot, window)
+    return window
+
+
+def _surface_scalars(window, slot):
+    """The distance array the mapper of the surface actor actually reads."""
+    mapper = window.scene.surface_actors[slot].GetMapper()
+    assert mapper.GetScalarVisibility()
+    array = mapper.GetInput().GetPointData().GetArray("distance")
+    return np.array([array.GetValue(i) for i in range(array.GetNumberOfTuples())])
+
+
+def _n_props(window):
+    return [r.GetViewProps().GetNumberOfItems() for r in (*window.scene.renderers,
+                                                          window.scene.overlay)]
+
+
+def test_click_picks_the_vertex_and_colors_both_meshes(two, qtbot, spectra):
+    window = two
+    assert "ellipsoid.obj" in window.titles[0].text() and "642 vertices" in window.titles[0].text()
+    assert "bent.ply" in window.titles[1].text()
+    props = _n_props(window)
+    vertex = visible_vertex(window, 0)
+    click_vertex(qtbot, window, 0, vertex)
+    qtbot.waitUntil(lambda: window.session.pick is not None, timeout=5000)
+    assert (window.session.pick.slot, window.session.pick.vertex) == (0, vertex)
+
+    # the scalars on both actors are the core's eq. (11) distances from that vertex
+    core = compute_descriptors([spectra["a"], spectra["b"]]).distances(0, vertex)
+    for slot in (0, 1):
+        np.testing.assert_allclose(_surface_scalars(window, slot), core[slot], rtol=1e-4,
+                                   atol=1e-7)
+    # k lines, ending where the k best matches of B are on screen
+    settle(qtbot, window)
+    k = window.session.parameters.n_matches
+    assert window.scene.lines.GetNumberOfCells() == k
+    best = np.argsort(core[1], kind="stable")[:k]
+    np.testing.assert_allclose(np.sort(core[1][window.scene.line_targets]), core[1][best],
+                               rtol=1e-4)
+    target = window.session.slots[1].mesh.vertices
+    expected = np.array([display_point(window.scene.renderers[1], target[i])
+                         for i in window.scene.line_targets])
+    np.testing.assert_allclose(window.scene.line_end_points(), expected, atol=1.0)
+    assert "vertex " + str(vertex) in window.info_label.text()
+    assert "True correspondent" in window.info_label.text()  # same vertex count: identity
+
+    # a second pick adds no actor, and a drag picks nothing
+    other = visible_vertex(window, 1)
+    click_vertex(qtbot, window, 1, other)
+    qtbot.waitUntil(lambda: window.session.pick.slot == 1, timeout=5000)
+    assert window.session.pick.vertex == other
+    assert _n_props(window) == props
+    interactor = window.viewports.iren.interactor
+    before = window.session.pick
+    interactor.SetEventInformation(300, 300, 0, 0, "\0", 0)
+    interactor.InvokeEvent("LeftButtonPressEvent")
+    interactor.SetEventInformation(340, 320, 0, 0, "\0", 0)
+    interactor.InvokeEvent("MouseMoveEvent")
+    interactor.InvokeEvent("LeftButtonReleaseEvent")
+    qtbot.wait(20)
+    assert window.session.pick is before
+    # markers and lines are not pickable
+    for poly, actor in (*window.scene.pick_markers, *window.scene.match_markers):
+        assert not actor.GetPickable()
+    assert not window.scene.lines_actor.GetPickable()
+
+
+def test_sliders_recompute_only_what_they_change(two, qtbot):
+    window = two
+    window.session.set_pick(0, 5)
+    counts = dict(window.session.counts)
+
+    window.sigma_slider.setValue(3)  # σ: new descriptors, same spectra
+    qtbot.waitUntil(lambda: window.session.counts["descriptors"] == counts["descriptors"] + 1,
+                    timeout=5000)
+    assert window.session.parameters.variance == 3.0
+    assert window.session.counts["spectra"] == counts["spectra"]
+    counts = dict(window.session.counts)
+
+    axis = window.session.descriptors.axis
+    window.band_slider.setValue((float(axis[20]), float(axis[60])))  # band: distances only
+    qtbot.waitUntil(lambda: window.session.parameters.band is not None, timeout=5000)
+    qtbot.wait(100)
+    assert window.session.counts["descriptors"] == counts["descriptors"]
+    assert window.session.counts["distances"] > counts["distances"]
+    start, stop = window.session.band_columns
+    assert (start, stop) == (20, 61)
+    np.testing.assert_allclose(
+        _surface_scalars(window, 1),
+        window.session.descriptors.distances(0, 5, (start, stop))[1], rtol=1e-5, atol=1e-7)
+
+    # dragging: many values in a burst, throttled, and the last one wins
+    for value in (10, 20, 30, 40, 12):
+        window.k_slider.setValue(value)
+    qtbot.waitUntil(lambda: window.session.parameters.n_matches == 12, timeout=5000)
+    settle(qtbot, window)
+    assert window.scene.lines.GetNumberOfCells() == 12
+    assert window.session.counts["descriptors"] == counts["descriptors"]
+
+    window.colormap_box.setCurrentText("viridis")
+    window.scale_box.setCurrentIndex(1)
+    assert window.scene.colormap == "viridis" and not window.scene.log_scale
+    assert window.session.counts["descriptors"] == counts["descriptors"]
+
+
+def test_descriptor_kinds_switch(two, qtbot):
+    window = two
+    window.session.set_pick(0, 8)
+    window.kind_box.setCurrentIndex(1)  # HKS
+    assert window.session.parameters.kind == "hks"
+    assert window.session.descriptors.metric == "l2"
+    assert "Time band" in window.band_label.text()
+    assert not window.sigma_slider.isEnabled()
+    assert window.session.distances[1] is not None
+
+
+def test_cancel_a_running_spectrum(make_window, meshes, qtbot, monkeypatch):
+    monkeypatch.setattr(workers, "SUBPROCESS_MIN_VERTICES", 100)  # force the child process
+    window = make_window()
+    window.open_file(0, str(meshes["c"]))
+    qtbot.waitUntil(lambda: any(getattr(j, "stage", "") == "spectrum" for j in window.jobs),
+                    timeout=20000)
+    job = next(j for j in window.jobs if j.stage == "spectrum")
+    qtbot.waitUntil(lambda: job.process is not None, timeout=30000)
+    assert job.in_subprocess
+    assert window.cancel_button.isVisible() and window.progress_bar.isVisible()
+    qtbot.mouseClick(window.cancel_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: not job.running, timeout=20000)
+    assert job.outcome == "cancelled"
+    assert not job.process.is_alive()
+    assert window.session.slots[0].mesh is not None and window.session.slots[0].spectrum is None
+    assert not window.cancel_button.isVisible()
+    assert "no spectrum" in window.titles[0].text()
+
+
+def test_a_corrupt_file_is_reported_and_changes_nothing(two, qtbot, meshes):
+    window = two
+    window.session.set_pick(0, 12)
+    mesh_b = window.session.slots[1].mesh
+    distances = window.session.distances[1].copy()
+    window.open_file(1, str(meshes["corrupt"]))
+    qtbot.waitUntil(lambda: window.last_error is not None, timeout=10000)
+    assert "broken.ply" in window.last_error
+    assert "Traceback" not in window.last_error
+    assert window.error_dialog.isVisible() and "broken.ply" in window.error_dialog.text()
+    assert "broken.ply" in window.statusBar().currentMessage()
+    assert window.session.slots[1].mesh is mesh_b
+    assert window.session.pick.slot == 0 and window.session.pick.vertex == 12
+    np.testing.assert_array_equal(window.session.distances[1], distances)
+    window.error_dialog.close()
+
+
+def test_one_mesh_alone(make_window, meshes, qtbot):
+    window = make_window()
+    window.open_paths([meshes["alone"]])
+    wait_ready(qtbot, window, slots=(0,))
+    settle(qtbot, window)
+    vertex = visible_vertex(window, 0)
+    click_vertex(qtbot, window, 0, vertex)
+    qtbot.waitUntil(lambda: window.session.pick is not None, timeout=5000)
+    assert window.session.pick.vertex == vertex
+    assert _surface_scalars(window, 0)[vertex] == 0
+    assert window.scene.surface_actors[1] is None
+    assert window.scene.line_end_points().shape == (0, 2)
+
+
+def test_swap_reload_recent_and_cameras(two, qtbot, meshes):
+    window = two
+    window.session.set_pick(0, 3)
+    window.swap_action.trigger()
+    assert "bent.ply" in window.titles[0].text() and "ellipsoid.obj" in window.titles[1].text()
+    assert window.session.pick.slot == 1 and window.session.matches.target == 0
+    recent = window._recent()
+    assert str(meshes["a"].resolve()) in recent and str(meshes["b"].resolve()) in recent
+
+    window.link_action.trigger()  # free cameras
+    assert not window.scene.linked
+    cameras = [r.GetActiveCamera() for r in window.scene.renderers]
+    assert cameras[0] is not cameras[1]
+    window.link_action.trigger()
+    cameras = [r.GetActiveCamera() for r in window.scene.renderers]
+    assert cameras[0] is cameras[1]
+
+    spectra_before = window.session.counts["spectra"]
+    window.reload_action.trigger()  # the cache makes this quick
+    qtbot.waitUntil(lambda: window.session.counts["spectra"] >= spectra_before + 2 and
+                    not window.jobs, timeout=30000)
+    assert all(slot.ready for slot in window.session.slots)
+
+
+def test_drop_a_file_on_the_right_half(make_window, meshes, qtbot):
+    window = make_window()
+    data = QMimeData()
+    data.setUrls([QUrl.fromLocalFile(str(meshes["alone"]))])
+    right = QPointF(window.viewports.width() * 0.75, window.viewports.height() / 2)
+    event = QDropEvent(right, Qt.CopyAction, data, Qt.LeftButton, Qt.NoModifier)
+    window.viewports.dropEvent(event)
+    qtbot.waitUntil(lambda: window.session.slots[1].mesh is not None, timeout=10000)
+    assert window.session.slots[0].mesh is None
+    assert "coarse.off" in window.titles[1].text()
+
+
+def test_correspondence_file_marks_the_true_match(two, qtbot, tmp_path):
+    window = two
+    n = window.session.slots[0].mesh.n_vertices
+    mapping = np.roll(np.arange(n), 1)
+    path = tmp_path / "map.txt"
+    path.write_text("\n".join(map(str, mapping)))
+    assert window.load_correspondence_file(str(path))
+    window.session.set_pick(0, 40)
+    settle(qtbot, window)
+    assert window.session.true_correspondent() == mapping[40]
+    poly, actor = window.scene.true_markers[1]
+    assert actor.GetVisibility()
+    np.testing.assert_allclose(poly.points[0], window.session.slots[1].mesh.vertices[mapping[40]])
+    assert "(file)" in window.info_label.text()
+    bad = tmp_path / "bad.txt"
+    bad.write_text("1\n2\n")
+    assert not window.load_correspondence_file(str(bad))
+    assert "bad.txt" in window.last_error
+    window.error_dialog.close()
+
+
+def test_screenshot_shows_the_colored_meshes(two, qtbot, tmp_path):
+    window = two
+    vertex = visible_vertex(window, 0)
+    window.session.set_pick(0, vertex)
+    settle(qtbot, window)
+    path = tmp_path / "shot.png"
+    assert window.save_screenshot(str(path))
+    image = QImage(str(path))
+    assert (image.width(), image.height()) == (window.width(), window.height())
+    # the 3D area holds the colormap's blue (near) and red (far), not an empty widget
+    origin = window.viewports.mapTo(window, window.viewports.rect().topLeft())
+    w, h = window.viewports.width(), window.viewports.height()
+    pixels = [image.pixelColor(origin.x() + x, origin.y() + y)
+              for x in range(5, w, 7) for y in range(5, h, 7)]
+    reds = sum(1 for c in pixels if c.red() > 150 and c.blue() < 90 and c.green() < 120)
+    blues = sum(1 for c in pixels if c.blue() > 150 and c.red() < 90)
+    assert reds > 20 and blues > 3
+
+
+def test_help_lists_the_shortcuts(make_window):
+    window = make_window()
+    table = dict(window.shortcut_table())
+    assert table["Ctrl+O"] == "Open A…" and table["Ctrl+Shift+O"] == "Open B…"
+    for keys in ("R", "L", "X", "F5", "Ctrl+P", "F1"):
+        assert keys in table
+    names = [d.windowTitle() for d in window.docks]
+    assert names[:2] == ["Steer", "Pick"]
+    view = [a.text() for a in window.view_menu.actions()]
+    assert all(name in view for name in names)
