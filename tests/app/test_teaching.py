@@ -41,7 +41,7 @@ def _teaching_window(make_window):
 
 
 @pytest.fixture
-def window(make_window, shapes):
+def window(make_window, shapes, qtbot):
     """A window holding both shapes with their spectra (handed over as the spectrum job
     would); tests/app/conftest.py closes it and checks that no plotter is left."""
     w = _teaching_window(make_window)
@@ -50,6 +50,10 @@ def window(make_window, shapes):
         w.session.set_mesh(slot, mesh, None)
     for slot, spectrum in enumerate(spectra):
         w.session.set_spectrum(slot, spectrum)
+    fields = _dock(w, "teaching-fields")
+    # the Fields dock draws only on screen; the docks are arranged once the window shows
+    qtbot.waitUntil(lambda: getattr(w, "teaching_arranged", False), timeout=5000)
+    qtbot.waitUntil(lambda: fields._on_screen() and not fields._stale, timeout=5000)
     return w
 
 
@@ -232,3 +236,16 @@ def test_fields_plotter_closes_with_the_window(make_window):
     fields = _dock(w, "teaching-fields")
     w.close()
     assert fields.view.plotter._closed
+
+
+def test_fields_dock_behind_a_tab_catches_up_when_shown(window, qtbot, shapes):
+    fields, spectrum = _dock(window, "teaching-fields"), _dock(window, "teaching-spectrum")
+    fields.set_index(40)
+    spectrum.raise_()
+    qtbot.waitUntil(lambda: not fields._on_screen(), timeout=3000)
+    window.session.set_parameters(variance=4.0)
+    assert fields._stale  # nothing rendered while hidden
+    fields.raise_()
+    qtbot.waitUntil(lambda: not fields._stale, timeout=3000)
+    core = _core(shapes, variance=4.0)
+    np.testing.assert_allclose(fields.view.fields[0], core.values[0][:, 40], rtol=1e-4)

@@ -537,9 +537,10 @@ class _SessionDock(QDockWidget):
         self.window_ = window
         self.session = window.session
 
-    def _connect(self, *event_names) -> None:
+    def _connect(self, *event_names, slot=None) -> None:
+        slot = slot or (lambda *_: self.refresh())
         for name in event_names:
-            getattr(self.session, name).connect(lambda *_: self.refresh())
+            getattr(self.session, name).connect(slot)
 
 
 class SignatureDock(_SessionDock):
@@ -550,8 +551,9 @@ class SignatureDock(_SessionDock):
         self.plot = SignaturePlot(self)
         self.setWidget(self.plot)
         self.fields = fields
-        self._connect("descriptors_changed", "distances_changed", "pick_changed",
-                      "correspondence_changed", "parameters_changed")
+        # the session recomputes distances after every pick, band, descriptor or
+        # correspondence change, so this one event covers them all
+        self._connect("distances_changed")
         self.refresh()
 
     def refresh(self) -> None:
@@ -594,8 +596,11 @@ class SpectrumDock(_SessionDock):
         super().__init__("Spectrum", "teaching-spectrum", window, "bottom")
         self.plot = SpectrumPlot(self)
         self.setWidget(self.plot)
-        self._connect("spectrum_changed", "descriptors_changed", "parameters_changed",
-                      "mesh_changed")
+        # new meshes and spectra end in new descriptors; of the parameters only the band
+        # (which changes no descriptor) needs its own event
+        self._connect("descriptors_changed")
+        self._connect("parameters_changed",
+                      slot=lambda names: self.refresh() if "band" in names else None)
         self.refresh()
 
     def refresh(self) -> None:
@@ -669,9 +674,28 @@ class FieldsDock(_SessionDock):
         self._slider_mode = None  # the mode whose value the slider holds now
         self.signature: Optional[SignatureDock] = None
         window.installEventFilter(self)
-        self._connect("descriptors_changed", "mesh_changed", "spectrum_changed", "pick_changed",
-                      "slots_swapped")
+        self._stale = False
+        self.visibilityChanged.connect(self._on_visibility)
+        # meshes, spectra and swaps all end in new descriptors
+        self._connect("descriptors_changed")
+        self._connect("pick_changed", "correspondence_changed", slot=lambda *_: self._markers())
         self.refresh()
+
+    def _on_visibility(self, visible: bool) -> None:
+        # Qt says here when the dock is shown again, or its tab comes to the front
+        if visible and self._stale:
+            self.refresh()
+
+    def resizeEvent(self, event):  # noqa: N802 - Qt's name
+        super().resizeEvent(event)
+        # a dock laid out for the first time gets its size here, maybe after a refresh
+        # found it without one
+        if self._stale and self._on_screen():
+            self.refresh()
+
+    def _on_screen(self) -> bool:
+        """Shown and not a tab behind another (that one is "visible" but has no region)."""
+        return self.isVisible() and not self.visibleRegion().isEmpty()
 
     def _main_camera(self):
         scene = getattr(self.window_, "scene", None)
@@ -702,8 +726,28 @@ class FieldsDock(_SessionDock):
         return float(d.axis[min(j, d.axis.shape[0] - 1)])
 
     def refresh(self) -> None:
+        """Redraw the field; a hidden dock (closed, or a tab behind another) waits until it
+        is shown, so it costs no rendering meanwhile."""
+        if not self._on_screen():
+            self._stale = True
+            return
+        self._stale = False
         s = self.session
         self.view.set_meshes([c.mesh for c in s.slots], self._main_camera())
+        if self.mode == "energy":
+            self._show_energy()
+        else:
+            self._show_eigenfunction()
+        self._markers()
+        signature = self.signature
+        if signature is not None and signature.plot.marker != self.marker_value():
+            signature.refresh()
+
+    def _markers(self) -> None:
+        """White dots at the pick and at its true correspondent."""
+        s = self.session
+        if self._stale or self.view.plotter is None:
+            return
         pick_points = [None, None]
         if s.pick is not None and s.slots[s.pick.slot].mesh is not None:
             pick_points[s.pick.slot] = s.slots[s.pick.slot].mesh.vertices[s.pick.vertex]
@@ -711,13 +755,7 @@ class FieldsDock(_SessionDock):
             other = 1 - s.pick.slot
             if true is not None and s.slots[other].mesh is not None:
                 pick_points[other] = s.slots[other].mesh.vertices[true]
-        if self.mode == "energy":
-            self._show_energy()
-        else:
-            self._show_eigenfunction()
         self.view.show_markers(pick_points)
-        if self.signature is not None:
-            self.signature.refresh()
 
     def _take_slider(self, low: int, high: int, default: int) -> int:
         """The slider's value for the current mode, with its range set to [low, high]:
@@ -860,6 +898,7 @@ def arrange_docks(window) -> None:
     if fields is not None and spectrum is not None:
         window.tabifyDockWidget(fields, spectrum)
         fields.raise_()
+    window.teaching_arranged = True
     bottom = [d for d in (signature, fields) if d is not None]
     if bottom:
         width = max(window.width(), 800)
