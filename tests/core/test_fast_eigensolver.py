@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import trimesh
+from threadpoolctl import threadpool_limits
 
 from wksviewer.core import fast_eigensolver
 from wksviewer.core.eigensolvers import (DENSE_LIMIT, CertificationWarning, SOLVERS,
@@ -25,9 +26,21 @@ def operators(vertices, faces):
     return cotan_laplacian(vertices, faces).tocsc(), mass / mass.sum()
 
 
+def dense_eigh(stiffness, mass, k=None, vectors=False):
+    """LAPACK on M^-1/2 L M^-1/2 (M is diagonal), one BLAS thread: on a shared 2-core
+    machine two OpenBLAS threads made this 20x slower."""
+    scale = 1.0 / np.sqrt(mass)
+    matrix = stiffness.toarray() * scale[:, None] * scale[None, :]
+    subset = None if k is None else [0, k - 1]
+    with threadpool_limits(1):
+        result = scipy.linalg.eigh(matrix, subset_by_index=subset, eigvals_only=not vectors)
+    if vectors:
+        return result[0], result[1] * scale[:, None]
+    return result
+
+
 def dense_reference(stiffness, mass, k):
-    return scipy.linalg.eigh(stiffness.toarray(), np.diag(mass), subset_by_index=[0, k - 1],
-                             eigvals_only=True)
+    return dense_eigh(stiffness, mass, k)
 
 
 def relative_difference(evals, reference):
@@ -119,7 +132,7 @@ def test_band_edge_inside_a_degenerate_cluster(sphere_problem, k):
     assert reference[certificate.returned_below] > certificate.count_shift
     # the vectors cut out of the cluster lie in its eigenspace: none is doubled or foreign
     first = np.searchsorted(evals, evals[-1] * (1 - 1e-3))
-    _, full = scipy.linalg.eigh(stiffness.toarray(), np.diag(mass))
+    _, full = dense_eigh(stiffness, mass, vectors=True)
     in_cluster = np.abs(reference - evals[-1]) < 1e-3 * evals[-1]
     basis = full[:, np.flatnonzero(in_cluster)]
     part = evecs[:, first:]
