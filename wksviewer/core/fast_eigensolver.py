@@ -255,6 +255,8 @@ def _svqb(W: np.ndarray, mass: np.ndarray):
     column-normalized Gram matrix is below 1e-12 are dropped (they are numerically in the
     span of the others).
     """
+    if W.shape[1] == 0:
+        return W, np.zeros((0, 0))
     gram = W.T @ (mass[:, None] * W)
     gram = 0.5 * (gram + gram.T)
     norms = np.sqrt(np.maximum(np.diag(gram), 0.0))
@@ -321,10 +323,9 @@ def _residuals(stiffness, mass, X, chunk=64):
     -------
     rho : (j,) Rayleigh quotients ``xᵀLx / xᵀMx``
     eta : (j,) ``‖Lx − ρMx‖_{M⁻¹} / ‖x‖_M``
-    relative_2 : (j,) ``‖Lx − ρMx‖₂ / (|ρ| ‖Mx‖₂)``, the benchmark's measure
     """
     j = X.shape[1]
-    rho, eta, rel2 = np.empty(j), np.empty(j), np.empty(j)
+    rho, eta = np.empty(j), np.empty(j)
     for start in range(0, j, chunk):
         block = X[:, start:start + chunk]
         LX = stiffness @ block
@@ -335,8 +336,7 @@ def _residuals(stiffness, mass, X, chunk=64):
         sl = slice(start, start + block.shape[1])
         rho[sl] = r
         eta[sl] = np.sqrt(np.einsum("ij,ij,i->j", Rm, Rm, 1.0 / mass) / xmx)
-        rel2[sl] = np.linalg.norm(Rm, axis=0) / (np.abs(r) * np.linalg.norm(MX, axis=0))
-    return rho, eta, rel2
+    return rho, eta
 
 
 #: the certificate of the last successful call, for benchmarks and the curious
@@ -422,6 +422,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     estimate_tolerance = tolerance
     failures = []
     converged = 0
+    shown = 0.0  # progress never goes back, even when a failed certificate asks for more
     next_check = min(wanted + b, max_basis)
     previous = None  # (m, log estimate of the last wanted pair) at the previous check
     while True:
@@ -457,7 +458,8 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
             ritz = shift + 1.0 / theta
             good = estimate <= estimate_tolerance
             converged = int(np.argmin(good)) if not good.all() else nw
-            progress(0.95 * min(converged, k) / k,
+            shown = max(shown, 0.95 * min(converged, k) / k)
+            progress(shown,
                      f"block Krylov: {min(converged, k)} of {k} eigenpairs converged "
                      f"(basis {m})")
             edge = _gap_above(ritz, k, converged)
@@ -536,7 +538,7 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
     """
     check_cancel(cancel)
     X = V[:, :m] @ Y[:, :j]
-    rho, eta, _ = _residuals(stiffness, mass, X)
+    rho, eta = _residuals(stiffness, mass, X)
     check_cancel(cancel)
     # zero modes (one per component) reach only an absolute accuracy of about eps·λ_max;
     # measured against 1e-3 of the top eigenvalue they still sit far below any zero test
