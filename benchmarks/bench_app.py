@@ -88,15 +88,19 @@ def heartbeat_during(app, start_jobs, poll_done) -> tuple[float, float, int]:
     return float(gaps.max()), float(np.percentile(gaps, 99)), int(gaps.size)
 
 
-def time_it(fn, repeat: int) -> float:
-    """Median wall time of ``fn()`` in ms (after one warm-up call)."""
+def time_it(fn, repeat: int) -> tuple[float, float]:
+    """Median wall time and median CPU time (all threads of this process) of ``fn()``, in ms,
+    after one warm-up call. On a busy machine the wall time waits for a core; the CPU time
+    is the work itself (for a parallel kernel, summed over its threads)."""
     fn()
-    times = []
+    walls, cpus = [], []
     for _ in range(repeat):
+        c = time.process_time()
         t = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t)
-    return 1e3 * statistics.median(times)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return 1e3 * statistics.median(walls), 1e3 * statistics.median(cpus)
 
 
 def main(argv=None) -> int:
@@ -104,7 +108,7 @@ def main(argv=None) -> int:
     parser.add_argument("--vertices", type=int, default=50000)
     parser.add_argument("--eigenpairs", type=int, default=300)
     parser.add_argument("--matches", type=int, default=200)
-    parser.add_argument("--repeat", type=int, default=15)
+    parser.add_argument("--repeat", type=int, default=25)
     parser.add_argument("--thread-baseline-vertices", type=int, default=10000,
                         help="mesh size for the baseline spectrum computed in a thread "
                         "(0 skips it; smaller than --vertices to keep the run short)")
@@ -190,10 +194,12 @@ def main(argv=None) -> int:
     print(f"| step ({n // 1000}k + {meshes[1].n_vertices // 1000}k vertices, N = "
           f"{spectra[0].k}, M = 100, k = {args.matches}) | app | baseline | budget |")
     print("|---|---|---|---|")
-    print(f"| pick → distances on both meshes + best k (ms) | {pick_ms:.1f} | "
-          f"{core_pick_ms:.1f} (core float64) | ≤ 10 |")
-    print(f"| σ change → descriptors + distances (ms) | {sigma_ms:.0f} | "
-          f"{core_sigma_ms:.0f} (compute_descriptors float64) | ≤ 200 |")
+    print(f"| pick → distances on both meshes + best k (ms wall / CPU) | {pick_ms[0]:.1f} / "
+          f"{pick_ms[1]:.1f} | {core_pick_ms[0]:.1f} / {core_pick_ms[1]:.1f} (core float64) "
+          "| ≤ 10 |")
+    print(f"| σ change → descriptors + distances (ms wall / CPU) | {sigma_ms[0]:.0f} / "
+          f"{sigma_ms[1]:.0f} | {core_sigma_ms[0]:.0f} / {core_sigma_ms[1]:.0f} "
+          "(compute_descriptors float64) | ≤ 200 |")
     thread_cell = "not measured" if stall_thread is None else \
         f"{stall_thread[0]:.0f} (one {args.thread_baseline_vertices // 1000}k spectrum in a thread)"
     print(f"| max event-loop gap during spectra (ms, 10 ms heartbeat) | {stall_process[0]:.0f} "

@@ -283,3 +283,86 @@ def test_help_lists_the_shortcuts(make_window):
     assert names[:2] == ["Steer", "Pick"]
     view = [a.text() for a in window.view_menu.actions()]
     assert all(name in view for name in names)
+
+
+def test_a_real_mouse_click_picks(make_window, meshes, qtbot):
+    """A Qt mouse click on the widget (not a VTK event): press and release at one spot."""
+    from qtpy.QtCore import QPoint
+
+    window = make_window()
+    window.open_paths([meshes["alone"]])
+    wait_ready(qtbot, window, slots=(0,))
+    settle(qtbot, window)
+    vertex = visible_vertex(window, 0)
+    x, y = display_point(window.scene.renderers[0], window.session.slots[0].mesh.vertices[vertex])
+    ratio = window.viewports.devicePixelRatioF()
+    position = QPoint(int(round(x / ratio)), int(round(window.viewports.height() - y / ratio)))
+    qtbot.mouseClick(window.viewports, Qt.LeftButton, pos=position)
+    qtbot.waitUntil(lambda: window.session.pick is not None, timeout=5000)
+    assert window.session.pick.vertex == vertex
+
+
+def test_extension_docks_are_added_and_listed(make_window):
+    from qtpy.QtWidgets import QDockWidget, QLabel
+
+    seen = []
+
+    def good(window):
+        dock = QDockWidget("Extra", window)
+        dock.setObjectName("extra")
+        dock.setWidget(QLabel("hello"))
+        window.session.pick_changed.connect(seen.append)
+        return dock
+
+    def broken(window):
+        raise RuntimeError("no luck")
+
+    window = make_window(dock_factories=[good, broken])
+    assert [d.objectName() for d in window.docks] == ["steer", "pick", "extra"]
+    action = next(a for a in window.view_menu.actions() if a.text() == "Extra")
+    action.trigger()  # hide it
+    assert not window.docks[2].isVisible()
+    assert "broken: no luck" in window.statusBar().currentMessage()
+
+
+def test_run_app_opens_the_command_line_files(qtbot, meshes, monkeypatch, tmp_path):
+    """``wksviewer A B`` → run_app([A, B]): the files open in A and B."""
+    from qtpy.QtCore import QSettings, QTimer
+    from qtpy.QtWidgets import QApplication
+
+    from wksviewer.app import main, window as window_module
+
+    made = []
+    original = window_module.MainWindow
+
+    class Recorded(original):
+        def __init__(self, **kwargs):
+            kwargs.setdefault("settings", QSettings(str(tmp_path / "s.ini"), QSettings.IniFormat))
+            kwargs.setdefault("dock_factories", [])
+            super().__init__(**kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(window_module, "MainWindow", Recorded)
+    state = {}
+
+    def check():
+        if made and all(slot.ready for slot in made[0].session.slots) and not made[0].jobs:
+            state["titles"] = [label.text() for label in made[0].titles]
+            made[0].close()
+            QApplication.instance().quit()
+        else:
+            QTimer.singleShot(100, check)
+
+    QTimer.singleShot(100, check)
+    QTimer.singleShot(60000, QApplication.instance().quit)  # never hang the suite
+    assert main.run_app([str(meshes["a"]), str(meshes["b"])]) == 0
+    assert "ellipsoid.obj" in state["titles"][0] and "bent.ply" in state["titles"][1]
+
+
+def test_run_app_without_a_display_says_so(monkeypatch, capsys):
+    from wksviewer.app import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main.run_app([]) == 2
+    assert "no display" in capsys.readouterr().err

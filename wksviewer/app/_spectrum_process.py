@@ -5,17 +5,35 @@ thread switch on a 50k-vertex mesh, measured with a heartbeat), so a spectrum co
 thread of the GUI process freezes the window. :class:`~wksviewer.app.workers.ProcessJob`
 runs :func:`spectrum_child` in a ``spawn``-ed process instead; it talks back through a queue:
 
-``("progress", fraction, message)``, then one of ``("done", Spectrum)`` or ``("error", text)``.
-Cancel terminates the process.
+``("progress", fraction, message)``, then one of ``("done", Spectrum, path)`` or
+``("error", text)``. Cancel terminates the process.
+
+The eigenvectors (120 MB for 50k vertices and 300 eigenpairs) do not travel through the
+queue: unpickling them in the parent holds its GIL for a quarter of a second or more. The
+child saves them as ``.npy`` in a folder the parent made, and sends the spectrum without them;
+the parent reads the file (numpy reads files without holding the GIL) and removes the folder.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import time
 
+import numpy as np
 
-def spectrum_child(queue, mesh, k: int, cache) -> None:
-    """Compute ``compute_spectrum(mesh, k)`` and put progress and the result on ``queue``."""
+EVECS_FILE = "evecs.npy"
+
+
+def receive(light, path: str):
+    """The parent's side: the spectrum ``light`` with its eigenvectors read from ``path``."""
+    evecs = np.load(path, allow_pickle=False)
+    return dataclasses.replace(light, evecs=evecs)
+
+
+def spectrum_child(queue, mesh, k: int, cache, folder: str) -> None:
+    """Compute ``compute_spectrum(mesh, k)`` and put progress and the result on ``queue``;
+    the eigenvectors go to ``folder/evecs.npy``."""
     try:
         from ..core import compute_spectrum
 
@@ -29,6 +47,8 @@ def spectrum_child(queue, mesh, k: int, cache) -> None:
                 queue.put(("progress", float(fraction), str(message)))
 
         spectrum = compute_spectrum(mesh, k, cache=cache, progress=progress)
-        queue.put(("done", spectrum))
+        path = os.path.join(folder, EVECS_FILE)
+        np.save(path, spectrum.evecs)
+        queue.put(("done", dataclasses.replace(spectrum, evecs=np.zeros((0, 0))), path))
     except BaseException as exc:  # noqa: BLE001 - the parent turns it into plain words
         queue.put(("error", f"{type(exc).__name__}: {exc}" if not str(exc) else str(exc)))

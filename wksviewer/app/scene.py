@@ -24,6 +24,8 @@ SURFACE_COLOR = "#d8d8d8"
 PICK_COLOR = "#ff2bd6"
 BEST_COLOR = "#ffffff"
 TRUE_COLOR = "#00e05a"
+#: Zoom after fitting the bounding sphere (which leaves room for any rotation, and much margin).
+FIT_ZOOM = 1.4
 #: A press and release further apart than this (pixels) is a drag, not a pick.
 CLICK_TOLERANCE = 3
 
@@ -177,10 +179,10 @@ class Scene:
         bar.SetPosition(0.3, 0.01)
         bar.SetWidth(0.4)
         bar.SetHeight(0.1)
-        bar.SetTextPositionToPrecedeScalarBar()
+        bar.SetTextPositionToSucceedScalarBar()  # labels above the bar, clear of the title
         bar.SetNumberOfLabels(5)
         bar.SetLabelFormat("%.3g")
-        bar.SetTitle("feature distance")
+        bar.SetTitle("")  # VTK puts a horizontal bar's title over its labels; see below
         bar.UnconstrainedFontSizeOn()
         bar.GetTitleTextProperty().SetFontSize(13)
         bar.GetLabelTextProperty().SetFontSize(11)
@@ -192,6 +194,17 @@ class Scene:
         bar.SetVisibility(False)
         overlay.AddViewProp(bar)
         self.scalar_bar = bar
+        title = vtk.vtkTextActor()
+        title.SetInput("feature distance")
+        title.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+        title.SetPosition(0.715, 0.025)
+        prop = title.GetTextProperty()
+        prop.SetFontSize(13)
+        prop.SetColor(1, 1, 1)
+        title.PickableOff()
+        title.SetVisibility(False)
+        overlay.AddViewProp(title)
+        self.scalar_title = title
         overlay.AddObserver("StartEvent", lambda *_: self._project_lines())
 
     def _install_picking(self) -> None:
@@ -318,6 +331,7 @@ class Scene:
                 surface.point_data["distance"] = np.asarray(d, np.float64)
                 actor.GetMapper().ScalarVisibilityOn()
         self.scalar_bar.SetVisibility(bool(present))
+        self.scalar_title.SetVisibility(bool(present))
 
     def show_pick(self, pick, matches, true_vertex: Optional[int]) -> None:
         """Markers for the pick, its matches (colored by distance), the best match and the
@@ -418,7 +432,7 @@ class Scene:
         self.log_scale = bool(log_scale)
 
     def set_scalar_title(self, title: str) -> None:
-        self.scalar_bar.SetTitle(title)
+        self.scalar_title.SetInput(title)
 
     def _apply_scale(self) -> None:
         low, high = self.scalar_range
@@ -452,6 +466,8 @@ class Scene:
             if bounds is not None:
                 self.renderers[0].ResetCamera(bounds)
                 self.renderers[0].ResetCameraClippingRange(bounds)
+                # ResetCamera fits the bounding sphere, which leaves a shape small
+                self.renderers[0].GetActiveCamera().Zoom(FIT_ZOOM)
         else:
             for slot, renderer in enumerate(self.renderers):
                 if self.meshes[slot] is not None:
@@ -459,6 +475,7 @@ class Scene:
                     low, high = v.min(axis=0), v.max(axis=0)
                     bounds = [low[0], high[0], low[1], high[1], low[2], high[2]]
                     renderer.ResetCamera(bounds)
+                    renderer.GetActiveCamera().Zoom(FIT_ZOOM)
         self.request_render()
 
     def set_linked(self, linked: bool) -> None:

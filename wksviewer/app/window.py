@@ -21,7 +21,7 @@ from qtpy.QtWidgets import (QCheckBox, QComboBox, QDockWidget, QFileDialog, QFor
                             QHBoxLayout, QLabel, QMainWindow, QMenu, QMessageBox, QProgressBar,
                             QPushButton, QSpinBox, QVBoxLayout, QWidget)
 from pyvistaqt import QtInteractor
-from superqt import QLabeledDoubleRangeSlider, QLabeledSlider
+from superqt import QDoubleRangeSlider, QLabeledSlider
 from superqt.utils import qthrottled
 
 from ..core.descriptors import KIND_NAMES, KINDS
@@ -270,15 +270,16 @@ class MainWindow(QMainWindow):
         form.addRow("Descriptor", self.kind_box)
 
         self.band_label = QLabel("Energy band (log E)", body)
-        self.band_slider = QLabeledDoubleRangeSlider(Qt.Horizontal, body)
-        self.band_slider.setDecimals(2)
-        self.band_slider.setEdgeLabelMode(QLabeledDoubleRangeSlider.EdgeLabelMode.NoLabel)
+        self.band_slider = QDoubleRangeSlider(Qt.Horizontal, body)
         self.band_slider.setToolTip("The energies (or times) eq. (11) sums over")
+        self.band_value = QLabel(body)
+        self.band_slider.valueChanged.connect(self._show_band)
         self._throttled_band = qthrottled(self._apply_band, timeout=DISTANCE_THROTTLE_MS,
                                           parent=self)
         self.band_slider.valueChanged.connect(self._on_band_moved)
         form.addRow(self.band_label)
         form.addRow(self.band_slider)
+        form.addRow(self.band_value)
 
         self.sigma_slider = QLabeledSlider(Qt.Horizontal, body)
         self.sigma_slider.setRange(1, 20)
@@ -355,6 +356,15 @@ class MainWindow(QMainWindow):
         except ValueError as exc:
             self.show_error(str(exc))
 
+    def _show_band(self, value) -> None:
+        d = self.session.descriptors
+        if d is None:
+            self.band_value.setText("")
+            return
+        start, stop = d.band_columns(float(value[0]), float(value[1]))
+        self.band_value.setText(f"{value[0]:.2f} … {value[1]:.2f}  ({stop - start} of "
+                                f"{d.axis.shape[0]} samples)")
+
     def _on_band_moved(self, value) -> None:
         if not self._updating_widgets:
             self._throttled_band(tuple(value))
@@ -417,7 +427,8 @@ class MainWindow(QMainWindow):
         s = self.session
         self.scene.set_log_scale(s.parameters.log_scale)
         metric = "eq. (11)" if s.parameters.kind == "wks" else "L2"
-        self.scene.set_scalar_title(f"{s.kind_name} distance, {metric}")
+        scale = "log scale" if s.parameters.log_scale else "linear"
+        self.scene.set_scalar_title(f"{s.kind_name} distance, {metric}\n{scale}")
         self.scene.show_distances(s.distances)
         self.scene.show_pick(s.pick, s.matches, s.true_correspondent())
         self._update_info()
@@ -456,6 +467,7 @@ class MainWindow(QMainWindow):
                     self.band_slider.setSingleStep(float(d.axis[1] - d.axis[0]))
                 band = p.band or (low, high)
                 self.band_slider.setValue((max(low, band[0]), min(high, band[1])))
+            self._show_band(self.band_slider.value())
             has_both = all(slot.mesh is not None for slot in s.slots)
             self.correspondence_action.setEnabled(has_both)
             self.clear_correspondence_action.setEnabled(s.correspondence is not None)

@@ -21,6 +21,8 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import queue as queue_module
+import shutil
+import tempfile
 import threading
 from typing import Callable, Optional
 
@@ -140,14 +142,22 @@ def _run_process(mesh, k: int, cache, report: Callable, cancel: threading.Event,
                  started: Callable = lambda process: None):
     """Compute a spectrum in a spawned child (see :mod:`._spectrum_process`); returns
     (outcome, payload). Setting ``cancel`` terminates the child."""
-    from ._spectrum_process import spectrum_child
+    folder = tempfile.mkdtemp(prefix="wksviewer-spectrum-")  # the child's eigenvectors
+    try:
+        return _supervise(folder, mesh, k, cache, report, cancel, label, started)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _supervise(folder, mesh, k, cache, report, cancel, label, started):
+    from ._spectrum_process import receive, spectrum_child
 
     context = multiprocessing.get_context("spawn")
     channel = context.Queue()
     report(0.0, "starting the solver process")
     try:
         process = context.Process(target=spectrum_child, name=f"wksviewer {label}",
-                                  args=(channel, mesh, int(k), cache), daemon=True)
+                                  args=(channel, mesh, int(k), cache, folder), daemon=True)
         process.start()
     except BaseException as exc:  # noqa: BLE001
         return "failed", plain_error(exc, label)
@@ -173,7 +183,10 @@ def _run_process(mesh, k: int, cache, report: Callable, cancel: threading.Event,
         if message[0] == "progress":
             report(message[1], message[2])
         elif message[0] == "done":
-            outcome, payload = "succeeded", message[1]
+            try:
+                outcome, payload = "succeeded", receive(message[1], message[2])
+            except (OSError, ValueError) as exc:
+                outcome, payload = "failed", plain_error(exc, label)
         else:
             outcome, payload = "failed", f"{label}: {message[1]}"
     process.join(5)
