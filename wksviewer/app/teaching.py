@@ -267,7 +267,7 @@ class SpectrumPlot(_PlotWidget):
         if len(self.eigenvalues) >= 2:
             self.ratio = log_eigenvalue_ratio(self.eigenvalues[0], self.eigenvalues[1])
             k = np.arange(1, self.ratio.shape[0] + 1)
-            ax.plot(k, self.ratio, ".", ms=3, color="#444444", label="eigenvalue k")
+            ax.plot(k, self.ratio, ".", ms=3, color="#444444", label="one dot per k")
             ax.axhline(0.0, color="black", lw=0.6)
             if sigma is not None:
                 ax.axhspan(-sigma, sigma, color=SLOT_COLORS[0], alpha=0.12,
@@ -432,11 +432,8 @@ class FieldView(QWidget):
             f is None or float(np.min(f)) > 0 for f in fields)
         for actor in self.actors:
             if actor is not None:
-                table = actor.GetMapper().GetLookupTable()
-                if self.log_scale:
-                    table.SetScaleToLog10()
-                else:
-                    table.SetScaleToLinear()
+                # linear first: a log table must never hold the previous (signed) range
+                actor.GetMapper().GetLookupTable().SetScaleToLinear()
         if colormap != self.colormap:
             self.colormap = colormap
             for actor in self.actors:
@@ -460,6 +457,10 @@ class FieldView(QWidget):
             actor.GetMapper().ScalarVisibilityOn()
             ranges.append(_range([values] if not shared else present, symmetric))
             actor.GetMapper().SetScalarRange(*ranges[-1])
+            table = actor.GetMapper().GetLookupTable()
+            table.SetRange(*ranges[-1])
+            if self.log_scale:
+                table.SetScaleToLog10()
         if ranges:
             self.color_range = ranges[0]
         for slot in (0, 1):
