@@ -366,3 +366,17 @@ def test_run_app_without_a_display_says_so(monkeypatch, capsys):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main.run_app([]) == 2
     assert "no display" in capsys.readouterr().err
+
+
+def test_eigenpairs_fewer_truncate_more_recompute(two, qtbot):
+    window = two
+    spectra = window.session.counts["spectra"]
+    window.eigenpairs_box.setValue(60)
+    assert not window.jobs  # fewer eigenpairs: the spectrum there is truncated
+    assert all(slot.spectrum.k == 60 for slot in window.session.slots)
+    assert window.session.counts["spectra"] == spectra
+    window.eigenpairs_box.setValue(320)  # more than were computed: new spectra, in the background
+    assert window.jobs and window.cancel_button.isVisible()
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    assert all(slot.spectrum.k == 320 for slot in window.session.slots)
+    assert window.session.counts["spectra"] == spectra + 2

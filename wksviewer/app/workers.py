@@ -123,7 +123,10 @@ class Job(QObject):
 
     # called from the worker side
     def _finish(self, outcome: str, payload=None) -> None:
-        self._finish_from_worker.emit(outcome, payload)
+        try:
+            self._finish_from_worker.emit(outcome, payload)
+        except RuntimeError:  # the window (and this object) was closed meanwhile
+            log.debug("job %s finished after its window closed", self.label)
 
 
 def _run_work(work: Callable, report: Callable, cancel: Callable, label: str):
@@ -221,7 +224,10 @@ class _ThreadedJob(Job):
         raise NotImplementedError
 
     def _report(self, fraction: float, message: str = "") -> None:
-        self._progress_from_worker.emit(float(fraction), str(message))
+        try:
+            self._progress_from_worker.emit(float(fraction), str(message))
+        except RuntimeError:  # closed meanwhile; the job is being cancelled
+            pass
 
     def wait(self, timeout: Optional[float] = None) -> bool:
         """Block until the worker thread ends (for scripts and benchmarks)."""
