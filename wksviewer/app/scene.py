@@ -24,6 +24,8 @@ SURFACE_COLOR = "#d8d8d8"
 PICK_COLOR = "#ff2bd6"
 BEST_COLOR = "#ffffff"
 TRUE_COLOR = "#00e05a"
+#: On the log scale, colors start at this quantile of the positive distances (darkest blue).
+LOG_FLOOR_QUANTILE = 0.005
 #: Zoom after fitting the bounding sphere (which leaves room for any rotation, and much margin).
 FIT_ZOOM = 1.4
 #: A press and release further apart than this (pixels) is a drag, not a pick.
@@ -305,17 +307,22 @@ class Scene:
     def show_distances(self, distances) -> None:
         """Color each surface by its (n,) distances, or plain where the entry is None.
 
-        Both surfaces share one color range (the largest distance over both, and on a log
-        scale the smallest positive one), so equal colors mean equal distances.
+        Both surfaces share one color range, so equal colors mean equal distances. Linear: 0 to
+        the largest distance. Log (Fig. 5): from the :data:`LOG_FLOOR_QUANTILE` quantile of
+        the positive distances to the largest; the nearest vertices (the pick's neighbours,
+        distances near 0) would otherwise stretch the scale over decades and leave the rest
+        of both shapes one shade of red.
         """
         present = [d for d in distances if d is not None and d.size]
         if present:
-            high = max(float(np.max(d)) for d in present)
-            positive = [d[d > 0] for d in present]
-            positive = [p for p in positive if p.size]
-            low = min(float(p.min()) for p in positive) if positive else high * 1e-3
-            if not self.log_scale:
-                low = 0.0
+            values = np.concatenate(present)
+            high = float(values.max())
+            positive = values[values > 0]
+            if self.log_scale and positive.size:
+                index = int(LOG_FLOOR_QUANTILE * (positive.size - 1))
+                low = float(np.partition(positive, index)[index])
+            else:
+                low = 0.0 if not self.log_scale else high * 1e-3
             if not high > low:
                 high = low + 1.0 if low == 0 else low * 10
             self.scalar_range = (low, high)
