@@ -148,7 +148,8 @@ def test_energy_field_follows_its_slider(window, qtbot, shapes):
     # one color range for both meshes, spanning both fields
     low, high = fields.view.color_range
     both = np.concatenate([core.values[0][:, 10], core.values[1][:, 10]])
-    assert low == pytest.approx(both.min(), rel=1e-4) and high == pytest.approx(both.max(), rel=1e-4)
+    assert low == pytest.approx(both.min(), rel=1e-4)
+    assert high == pytest.approx(both.max(), rel=1e-4)
     # the Signature dock marks that energy once there is a pick
     window.session.set_pick(0, 5)
     assert _dock(window, "teaching-signature").plot.marker == pytest.approx(core.axis[10])

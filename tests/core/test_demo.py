@@ -61,7 +61,8 @@ def _procrustes_residual(x, y):
     u, _, vt = np.linalg.svd(x.T @ y)
     d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
     rotation = u @ d @ vt
-    return np.sqrt(((x @ rotation - y) ** 2).sum(axis=1).mean()) / np.sqrt((y ** 2).sum(axis=1).mean())
+    residual = np.sqrt(((x @ rotation - y) ** 2).sum(axis=1).mean())
+    return residual / np.sqrt((y ** 2).sum(axis=1).mean())
 
 
 def test_poses_share_one_mesh(pair):

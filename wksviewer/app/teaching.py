@@ -614,7 +614,7 @@ class SpectrumDock(_SessionDock):
         d = s.descriptors
         energies = sigma = times = band = None
         if d is not None:
-            from ..core.signatures import EnergyGrid, TimeGrid, energy_grid, time_grid
+            from ..core.signatures import EnergyGrid, energy_grid, time_grid
 
             spectra = [c.spectrum for c in s.slots if c.spectrum is not None]
             columns = s.band_columns
@@ -829,7 +829,11 @@ class FieldsDock(_SessionDock):
                 fields.append(None)
                 continue
             fields.append(sp.evecs[:, k - 1])
-            parts.append(f"{SLOT_NAMES[slot]}: λ_{k} = {sp.evals[k - 1]:.4g}")
+            neighbours = sp.evals[max(k - 2, 0):k + 1]
+            gaps = np.abs(neighbours - sp.evals[k - 1])
+            gap = float(gaps[gaps > 0].min() / sp.evals[k - 1]) if (gaps > 0).any() else 0.0
+            parts.append(f"{SLOT_NAMES[slot]}: λ_{k} = {sp.evals[k - 1]:.4g} "
+                         f"(next {100 * gap:.2g} % away)")
             first, stop = eigenvalue_cluster(sp.evals, k - 1)
             if stop - first > 1:
                 repeated.append(f"{SLOT_NAMES[slot]} has λ_{first + 1} … λ_{stop} within 1 % "
@@ -845,7 +849,9 @@ class FieldsDock(_SessionDock):
                      "alike on the two meshes at all. ")
         else:
             note += ("Where eigenvalues repeat (the sphere: 3, 5, 7, … times), even the "
-                     "pattern is arbitrary inside the eigenspace. ")
+                     "pattern is arbitrary inside the eigenspace; where they lie close "
+                     "together, a small deformation mixes them, so φ_k can change from pose "
+                     "to pose. ")
         note += ("The WKS and HKS use only φ_k² summed over nearby eigenvalues, which do not "
                  "depend on these choices.")
         self.note.setText(note)

@@ -264,7 +264,8 @@ def _neighbours(n: int, edges: np.ndarray):
     return indptr, both[:, 1]
 
 
-def _relax(vertices: np.ndarray, edges: np.ndarray, bones: list[Bone], iterations: int) -> np.ndarray:
+def _relax(vertices: np.ndarray, edges: np.ndarray, bones: list[Bone],
+           iterations: int) -> np.ndarray:
     """Tangential umbrella smoothing, reprojected onto the implicit surface after each sweep.
 
     Moving each vertex towards its neighbours' mean within the tangent plane evens out the
@@ -417,7 +418,8 @@ def make_rest_mesh(spacing: float = GRID_SPACING, iterations: int = RELAX_ITERAT
     bones = _skeleton()
     low_world, high_world = _BOUNDS
     corners = np.array([[x, y, z] for x in (low_world[0], high_world[0])
-                        for y in (low_world[1], high_world[1]) for z in (low_world[2], high_world[2])])
+                        for y in (low_world[1], high_world[1])
+                        for z in (low_world[2], high_world[2])])
     for axis, degrees, offset in _GRID_FRAMES:
         rotation = _rotation(axis, degrees)  # grid coordinates g, world coordinates rotation @ g
         in_grid = corners @ rotation
@@ -614,7 +616,8 @@ def torus(major: float = 1.0, minor: float = 0.4, n_major: int = 80, n_minor: in
     v = 2 * np.pi * np.arange(n_minor) / n_minor
     uu, vv = np.meshgrid(u, v, indexing="ij")
     ring = major + minor * np.cos(vv)
-    vertices = np.stack([ring * np.cos(uu), ring * np.sin(uu), minor * np.sin(vv)], -1).reshape(-1, 3)
+    vertices = np.stack([ring * np.cos(uu), ring * np.sin(uu), minor * np.sin(vv)], -1)
+    vertices = vertices.reshape(-1, 3)
     i, j = np.meshgrid(np.arange(n_major), np.arange(n_minor), indexing="ij")
     a = i * n_minor + j
     b = ((i + 1) % n_major) * n_minor + j
@@ -632,7 +635,8 @@ EXAMPLES = {"sphere": sphere, "ellipsoid": ellipsoid, "torus": torus}
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m wksviewer.core.demo",
                                      description="Regenerate the bundled demo pair (PLY files).")
-    parser.add_argument("--out", default=str(assets_dir()), help="output folder (default: %(default)s)")
+    parser.add_argument("--out", default=str(assets_dir()),
+                        help="output folder (default: %(default)s)")
     args = parser.parse_args(argv)
     for path in write_demo(args.out):
         mesh = load_mesh(path)
