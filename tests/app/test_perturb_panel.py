@@ -177,3 +177,33 @@ def test_cancel_stops_a_comparison_and_keeps_what_is_on_screen(qtbot, make_windo
     assert len(dock.history) <= 2
     # B is either the old one or strength 1 of the comparison; both are the lab's result
     assert window.session.slots[1].mesh.hash in {shown, dock.lab.result.mesh.hash}
+
+
+def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_window, tube_file,
+                                                                 tmp_path):
+    from wksviewer.cli import main
+
+    out = tmp_path / "sampled.ply"
+    assert main(["perturb", str(tube_file), "--kind", "sampling", "--strength", "2",
+                 "-o", str(out)]) == 0
+    window, dock = _open(qtbot, make_window, tube_file)
+    dock.open_perturbed(out)
+    qtbot.waitUntil(lambda: len(dock.history) == 1 and not window.jobs, timeout=60000)
+    expected = perturb(load_mesh(tube_file), "sampling", 2)
+    session = window.session
+    assert session.slots[1].mesh.n_vertices == expected.mesh.n_vertices
+    assert np.array_equal(dock.lab.result.ground_truth, expected.ground_truth)
+    assert "a perturbed copy" in dock.summary_label.text()
+    assert dock.table.item(0, 0).text() == "from file"
+    session.set_pick(1, 3)
+    assert f"A, vertex {expected.ground_truth[3]}, rank" in dock.pick_label.text()
+
+    # a map that does not fit B is refused with the file's name; B stays
+    bad = tmp_path / "bad.ply"
+    bad.write_bytes(out.read_bytes())
+    (tmp_path / "bad.gt.txt").write_text("0\n1\n")
+    shown = session.slots[1].mesh.hash
+    dock.open_perturbed(bad)
+    qtbot.waitUntil(lambda: window.last_error is not None and not window.jobs, timeout=30000)
+    assert "bad.gt.txt" in window.last_error and "holds 2 indices" in window.last_error
+    assert session.slots[1].mesh.hash == shown

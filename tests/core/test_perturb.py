@@ -291,6 +291,24 @@ def test_topology_works_with_inward_faces_and_refuses_a_convex_shape(tube):
         topology(mesh_from_arrays(ball.vertices, ball.faces, name="ball"), 1, seed=0)
 
 
+def test_topology_on_the_demo_pose_whose_legs_only_come_fairly_close():
+    """Pose B of the bundled critter has no gap 5× shorter than the way around on the
+    surface; the second tier (3×, within 0.25 √area) still finds five shortcuts."""
+    from wksviewer.core.demo import demo_files
+
+    try:
+        _, path = demo_files()
+    except FileNotFoundError as exc:
+        pytest.skip(str(exc))
+    pose = load_mesh(path)
+    result = topology(pose, 5, seed=0)
+    assert euler_characteristic(result.mesh) == euler_characteristic(pose) - 10
+    topo = mesh_topology(result.mesh)
+    assert (topo.n_components, topo.boundary_edges, topo.nonmanifold_edges) == (1, 0, 0)
+    spectrum = compute_spectrum(result.mesh, 30, cache=False)
+    assert spectrum.k == 30 and np.all(spectrum.evals > 0)
+
+
 def test_sampling_has_fewer_vertices_when_stronger_and_maps_to_nearby_source_points(tube):
     counts = []
     for s in (1, 2, 3, 4, 5):

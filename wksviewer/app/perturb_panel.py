@@ -17,15 +17,17 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
 from qtpy.QtCore import Qt, QTimer
-from qtpy.QtWidgets import (QComboBox, QDockWidget, QFormLayout, QHBoxLayout, QHeaderView,
-                            QLabel, QPushButton, QSpinBox, QTableWidget, QTableWidgetItem,
-                            QToolButton, QVBoxLayout, QWidget)
+from qtpy.QtWidgets import (QComboBox, QDockWidget, QFileDialog, QFormLayout, QHBoxLayout,
+                            QHeaderView, QLabel, QPushButton, QSpinBox, QTableWidget,
+                            QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
-from ..core.perturb import KINDS, STRENGTHS, Perturbation, perturb
+from ..core.perturb import (KINDS, STRENGTHS, Perturbation, ground_truth_path, perturb,
+                            read_ground_truth)
 from .docks import register_dock
 from .state import SLOT_NAMES
 from .workers import ThreadJob
@@ -41,6 +43,8 @@ HIT_PERCENT = 1.0
 REFERENCE_COUNT = 300
 #: Wait this long (ms) after the last band or σ change before measuring the hit rate again.
 HIT_RATE_DELAY_MS = 400
+#: The ``kind`` of a perturbed B read from files (``wksviewer perturb`` output).
+FROM_FILE = "file"
 
 GENERATED = [name for name, kind in KINDS.items() if kind.function is not None]
 
@@ -243,6 +247,10 @@ class PerturbDock(QDockWidget):
         buttons.addWidget(self.make_button)
         buttons.addWidget(self.compare_button)
         layout.addLayout(buttons)
+        self.open_button = QPushButton("Open B with its ground truth…", body)
+        self.open_button.setToolTip("Open a mesh written by 'wksviewer perturb' from A as B, "
+                                    "with its map OUT.gt.txt (one source index per line)")
+        layout.addWidget(self.open_button)
 
         self.summary_label = QLabel(body)
         self.summary_label.setWordWrap(True)
@@ -270,6 +278,7 @@ class PerturbDock(QDockWidget):
         self._hit_timer.timeout.connect(self._start_hit_rate)
 
         self.make_button.clicked.connect(lambda: self.make())
+        self.open_button.clicked.connect(self.open_dialog)
         self.compare_button.clicked.connect(self.compare_all)
         self.weaker_button.clicked.connect(lambda: self.step(-1))
         self.stronger_button.clicked.connect(lambda: self.step(+1))
@@ -316,6 +325,44 @@ class PerturbDock(QDockWidget):
         level = min(max(self.strength_box.value() + direction, STRENGTHS[0]), STRENGTHS[-1])
         self.make(level)
 
+    def open_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Open B (a perturbed copy of A)", "",
+                                              "Meshes (*.ply *.obj *.off);;All files (*)")
+        if not path:
+            return
+        truth = ground_truth_path(path)
+        if not truth.exists():
+            chosen, _ = QFileDialog.getOpenFileName(self, f"Ground truth of {truth.stem}", "",
+                                                    "Text (*.txt);;All files (*)")
+            if not chosen:
+                return
+            truth = chosen
+        self.open_perturbed(path, truth)
+
+    def open_perturbed(self, mesh_path, truth_path=None) -> Optional[ThreadJob]:
+        """Read a perturbed copy of A and its map (``OUT.gt.txt`` beside it by default) in
+        the background; B becomes that mesh, with the map as its ground truth."""
+        source = self.session.slots[0].mesh
+        if source is None:
+            self.window_.show_error("Perturb: open A (the mesh it was made from) first")
+            return None
+        truth_path = ground_truth_path(mesh_path) if truth_path is None else truth_path
+
+        def work(progress, cancel):
+            from ..core import load_mesh
+
+            progress(0.0, "reading")
+            mesh = load_mesh(mesh_path)
+            truth = read_ground_truth(truth_path, mesh.n_vertices, source.n_vertices)
+            return Perturbation(mesh, truth, FROM_FILE, 0, 0, f"read with {Path(truth_path).name}")
+
+        job = ThreadJob(str(mesh_path), work, parent=self)
+        job.succeeded.connect(lambda result, source=source: self._on_perturbed(
+            source, result, str(mesh_path)))
+        job.failed.connect(self._on_failed)
+        self.window_.run_job(job, f"Perturb: reading {Path(mesh_path).name}")
+        return job
+
     def compare_all(self) -> None:
         """Make B at every strength in turn; each one's hit rate lands in the table."""
         self._sweep = list(STRENGTHS[1:])
@@ -331,7 +378,7 @@ class PerturbDock(QDockWidget):
         self.summary_label.setText(message)
         self.window_.show_error(message)
 
-    def _on_perturbed(self, source, result: Perturbation) -> None:
+    def _on_perturbed(self, source, result: Perturbation, path: Optional[str] = None) -> None:
         s = self.session
         if s.slots[0].mesh is None or s.slots[0].mesh.hash != source.hash:
             self._stop_sweep("A changed")  # A was replaced while the job ran: drop the result
@@ -340,7 +387,7 @@ class PerturbDock(QDockWidget):
         self.measured_key = None
         if s.correspondence is not None:  # a file's map belongs to the B it replaces
             s.set_correspondence(None)
-        s.set_mesh(1, result.mesh, None)
+        s.set_mesh(1, result.mesh, path)
         job = self.window_.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
             job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
@@ -413,7 +460,7 @@ class PerturbDock(QDockWidget):
         self.table.setRowCount(len(self.history))
         for row, h in enumerate(self.history):
             band = "" if h.band is None else f" [{h.band[0]:.1f}, {h.band[1]:.1f}]"
-            cells = [KINDS[h.kind].title, str(h.strength), f"{h.n_vertices:,}",
+            cells = [_title(h.kind), str(h.strength) if h.strength else "—", f"{h.n_vertices:,}",
                      h.descriptor.upper() + band, f"{100 * h.rate:.1f} %"]
             for column, text in enumerate(cells):
                 item = QTableWidgetItem(text)
@@ -426,7 +473,7 @@ class PerturbDock(QDockWidget):
     def _refresh(self) -> None:
         has_a = self.session.slots[0].mesh is not None
         for widget in (self.make_button, self.compare_button, self.weaker_button,
-                       self.stronger_button):
+                       self.stronger_button, self.open_button):
             widget.setEnabled(has_a)
         slots = self.lab.slots()
         if self.lab.result is None:
@@ -439,9 +486,10 @@ class PerturbDock(QDockWidget):
             self.rate_label.setText("")
         else:
             r = self.lab.result
+            what = (f"{r.mesh.name}, a perturbed copy" if r.kind == FROM_FILE else
+                    f"{KINDS[r.kind].title}, strength {r.strength}, seed {r.seed}")
             self.summary_label.setText(
-                f"{SLOT_NAMES[slots[1]]} = {KINDS[r.kind].title}, strength {r.strength}, seed "
-                f"{r.seed} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
+                f"{SLOT_NAMES[slots[1]]} = {what} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
                 f"{int((r.ground_truth >= 0).sum()):,} of {r.mesh.n_vertices:,} vertices "
                 "know their source.")
         self._refresh_pick()
@@ -469,7 +517,25 @@ class PerturbDock(QDockWidget):
         self.pick_label.setText(text)
 
 
+def _title(kind: str) -> str:
+    return "from file" if kind == FROM_FILE else KINDS[kind].title
+
+
 @register_dock
 def make_perturb_dock(window) -> QDockWidget:
-    """The Perturb dock (registered with :data:`wksviewer.app.docks.DOCK_FACTORIES`)."""
-    return PerturbDock(window)
+    """The Perturb dock (registered with :data:`wksviewer.app.docks.DOCK_FACTORIES`).
+
+    The right-hand column already holds Steer, Pick and Match; stacked under them the dock's
+    rows are squeezed flat, so once the window has added it, it shares a tab with Match (both
+    are tools for a pair), leaving Match in front.
+    """
+    dock = PerturbDock(window)
+
+    def share_a_tab():
+        match = next((d for d in getattr(window, "docks", []) if d.objectName() == "match"), None)
+        if match is not None and dock in window.docks:
+            window.tabifyDockWidget(match, dock)
+            match.raise_()
+
+    QTimer.singleShot(0, share_a_tab)
+    return dock

@@ -85,6 +85,9 @@ SAMPLING_KEEP = (1 / 2, 1 / 3, 1 / 5, 1 / 10, 1 / 20)  # of the vertices
 SCALE_EXPONENT = (0.5, 1.0, 1.5, 2.0, 2.5)           # factor = 2 ** exponent
 LOCAL_SCALE = (1.2, 1.4, 1.6, 1.8, 2.0)              # at the region's centre
 LOCAL_AREA = 0.06                                    # of the total area
+#: Shortcut search: (reach, ratio) tiers tried in order. A pair is at most reach · √area apart
+#: in space and more than max(ratio × that, 0.1 √area) apart on the surface.
+SHORTCUT_TIERS = ((0.15, 5.0), (0.25, 3.0))
 #: Fragments of fewer faces than this that a cut leaves behind are dropped with the cut.
 MIN_FRAGMENT_FACES = 10
 
@@ -463,7 +466,9 @@ def topology(mesh: Mesh, strength: int = 3, seed: int = 0, *,
 
     For each of ``BRIDGE_COUNT[strength - 1]`` pairs (p, q) of vertices that face each other
     across a gap (normals pointing at each other, within 0.15 √area) while their distance on
-    the surface is over max(5 |p − q|, 0.1 √area), the faces around p and around q are removed
+    the surface is over max(5 |p − q|, 0.1 √area) — or, where a shape has too few of those,
+    within 0.25 √area and over max(3 |p − q|, 0.1 √area) (``SHORTCUT_TIERS``); nearest gaps
+    first — the faces around p and around q are removed
     and the two boundary loops joined by a strip of triangles, oriented like the mesh. Each
     tube adds a handle (or joins two components): χ falls by 2. p and q are dropped from the
     vertex list; every other vertex keeps its source index in the map.
@@ -596,7 +601,7 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
     the triangles that join their one-rings."""
     vertices = mesh.vertices
     area = mesh.area()
-    reach = 0.15 * math.sqrt(area)
+    reach = max(r for r, _ in SHORTCUT_TIERS) * math.sqrt(area)
     normals = vertex_normals(mesh)
     signed_volume = np.einsum("ij,ij->i", vertices[mesh.faces[:, 0]],
                               np.cross(vertices[mesh.faces[:, 1]], vertices[mesh.faces[:, 2]])).sum()
@@ -624,35 +629,48 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
     tree = cKDTree(vertices)
     blocked = ~interior
     chosen: list[tuple[int, int, float, np.ndarray]] = []
-    for tried, index in enumerate(order[:4000]):
-        if len(chosen) == count:
-            break
-        if tried % 50 == 0:
-            check_cancel(cancel)
-        a, b = int(p[index]), int(q[index])
-        if blocked[a] or blocked[b]:
-            continue
-        far = max(5.0 * gap[index], 0.1 * math.sqrt(area))
-        distance = dijkstra(graph, indices=a, limit=far)
-        if np.isfinite(distance[b]):
-            continue  # a crease, not a gap: the two sides are close on the surface too
-        # the sample is coarse: take the nearest vertex across the gap instead of b
-        _, near = tree.query(vertices[a], k=min(32, mesh.n_vertices))
-        across = [int(v) for v in np.atleast_1d(near)
-                  if not np.isfinite(distance[v]) and interior[v] and not blocked[v]]
-        if across:
-            b = across[0]
-        loop_a, loop_b = _link(mesh.faces, a), _link(mesh.faces, b)
-        if loop_a is None or loop_b is None:
-            continue
-        axis = sense * (vertices[b] - vertices[a])
-        tube = _zip_loops(loop_a, loop_b, vertices, axis / np.linalg.norm(axis))
-        if tube is None or not _valid_tube(tube, mesh.faces, mesh.n_vertices):
-            continue
-        chosen.append((a, b, float(np.linalg.norm(vertices[b] - vertices[a])), tube))
-        for end in (a, b):
-            blocked[_neighbours_within(graph, end, 2)] = True
+    tried = 0
+    for tier_reach, ratio in SHORTCUT_TIERS:
+        for index in order[gap[order] <= tier_reach * math.sqrt(area)][:4000]:
+            if len(chosen) == count:
+                break
+            tried += 1
+            if tried % 50 == 0:
+                check_cancel(cancel)
+            pair = _try_shortcut(mesh, int(p[index]), int(q[index]), float(gap[index]),
+                                 max(ratio * gap[index], 0.1 * math.sqrt(area)), graph, tree,
+                                 interior, blocked, sense)
+            if pair is None:
+                continue
+            chosen.append(pair)
+            for end in pair[:2]:
+                blocked[_neighbours_within(graph, end, 2)] = True
     return chosen
+
+
+def _try_shortcut(mesh, a, b, gap, far, graph, tree, interior, blocked, sense):
+    """(a, b', gap, tube) when a and b are more than ``far`` apart on the surface and their
+    one-rings can be joined; b' is the vertex across the gap nearest to a."""
+    vertices = mesh.vertices
+    if blocked[a] or blocked[b]:
+        return None
+    distance = dijkstra(graph, indices=a, limit=far)
+    if np.isfinite(distance[b]):
+        return None  # a crease, not a gap: the two sides are close on the surface too
+    # the sample is coarse: take the nearest vertex across the gap instead of b
+    _, near = tree.query(vertices[a], k=min(32, mesh.n_vertices))
+    across = [int(v) for v in np.atleast_1d(near)
+              if not np.isfinite(distance[v]) and interior[v] and not blocked[v]]
+    if across:
+        b = across[0]
+    loop_a, loop_b = _link(mesh.faces, a), _link(mesh.faces, b)
+    if loop_a is None or loop_b is None:
+        return None
+    axis = sense * (vertices[b] - vertices[a])
+    tube = _zip_loops(loop_a, loop_b, vertices, axis / np.linalg.norm(axis))
+    if tube is None or not _valid_tube(tube, mesh.faces, mesh.n_vertices):
+        return None
+    return a, b, float(np.linalg.norm(vertices[b] - vertices[a])), tube
 
 
 def sampling(mesh: Mesh, strength: int = 3, seed: int = 0, *,
