@@ -327,8 +327,7 @@ def test_extension_docks_are_added_and_listed(make_window):
 
 def test_run_app_opens_the_command_line_files(qtbot, meshes, monkeypatch, tmp_path):
     """``wksviewer A B`` → run_app([A, B]): the files open in A and B."""
-    from qtpy.QtCore import QSettings, QTimer
-    from qtpy.QtWidgets import QApplication
+    from qtpy.QtCore import QEventLoop, QSettings, QTimer
 
     from wksviewer.app import main, window as window_module
 
@@ -342,20 +341,35 @@ def test_run_app_opens_the_command_line_files(qtbot, meshes, monkeypatch, tmp_pa
             super().__init__(**kwargs)
             made.append(self)
 
+    loop = QEventLoop()
+
+    class App:
+        """run_app's application, whose exec() is a local loop: QApplication.quit() would
+        leave every later nested loop (pytest-qt's waits) returning at once."""
+
+        def exec(self):
+            return loop.exec()
+
     monkeypatch.setattr(window_module, "MainWindow", Recorded)
+    monkeypatch.setattr(main, "make_app", App)
     state = {}
 
     def check():
         if made and all(slot.ready for slot in made[0].session.slots) and not made[0].jobs:
             state["titles"] = [label.text() for label in made[0].titles]
             made[0].close()
-            QApplication.instance().quit()
+            loop.quit()
         else:
             QTimer.singleShot(100, check)
 
     QTimer.singleShot(100, check)
-    QTimer.singleShot(60000, QApplication.instance().quit)  # never hang the suite
-    assert main.run_app([str(meshes["a"]), str(meshes["b"])]) == 0
+    guard = QTimer(singleShot=True, interval=60000)  # never hang the suite
+    guard.timeout.connect(loop.quit)
+    guard.start()
+    try:
+        assert main.run_app([str(meshes["a"]), str(meshes["b"])]) == 0
+    finally:
+        guard.stop()
     assert "ellipsoid.obj" in state["titles"][0] and "bent.ply" in state["titles"][1]
 
 
