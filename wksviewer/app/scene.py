@@ -26,8 +26,8 @@ BEST_COLOR = "#ffffff"
 TRUE_COLOR = "#00e05a"
 #: On the log scale, colors start at this quantile of the positive distances (darkest blue).
 LOG_FLOOR_QUANTILE = 0.005
-#: Zoom after fitting the bounding sphere (which leaves room for any rotation, and much margin).
-FIT_ZOOM = 1.4
+#: The most a reset view zooms in after fitting the bounding sphere.
+FIT_ZOOM = 1.6
 #: A press and release further apart than this (pixels) is a drag, not a pick.
 CLICK_TOLERANCE = 3
 
@@ -473,8 +473,7 @@ class Scene:
             if bounds is not None:
                 self.renderers[0].ResetCamera(bounds)
                 self.renderers[0].ResetCameraClippingRange(bounds)
-                # ResetCamera fits the bounding sphere, which leaves a shape small
-                self.renderers[0].GetActiveCamera().Zoom(FIT_ZOOM)
+                self._fit(self.renderers[0], [m for m in self.meshes if m is not None])
         else:
             for slot, renderer in enumerate(self.renderers):
                 if self.meshes[slot] is not None:
@@ -482,8 +481,25 @@ class Scene:
                     low, high = v.min(axis=0), v.max(axis=0)
                     bounds = [low[0], high[0], low[1], high[1], low[2], high[2]]
                     renderer.ResetCamera(bounds)
-                    renderer.GetActiveCamera().Zoom(FIT_ZOOM)
+                    self._fit(renderer, [self.meshes[slot]])
         self.request_render()
+
+    @staticmethod
+    def _fit(renderer, meshes) -> None:
+        """Zoom so the meshes fill the viewport (ResetCamera fits their bounding sphere, which
+        leaves a long shape small), with a margin; never more than FIT_ZOOM."""
+        points = np.vstack([m.vertices[:: max(1, m.n_vertices // 3000)] for m in meshes])
+        xy = world_to_display(renderer, points)
+        x0, y0, x1, y1 = renderer.GetViewport()
+        width, height = renderer.GetRenderWindow().GetSize()
+        if width < 2 or height < 2:
+            return
+        centre = np.array([(x0 + x1) / 2 * width, (y0 + y1) / 2 * height])
+        half = np.array([(x1 - x0) / 2 * width, (y1 - y0) / 2 * height])
+        reach = np.abs(xy - centre).max(axis=0)
+        if not (reach > 0).all():
+            return
+        renderer.GetActiveCamera().Zoom(float(min(FIT_ZOOM, 0.9 * (half / reach).min())))
 
     def set_linked(self, linked: bool) -> None:
         """Share one camera between A and B (linked) or give B its own copy (free)."""
