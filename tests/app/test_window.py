@@ -206,13 +206,18 @@ def test_swap_reload_recent_and_cameras(two, qtbot, meshes):
     recent = window._recent()
     assert str(meshes["a"].resolve()) in recent and str(meshes["b"].resolve()) in recent
 
-    window.link_action.trigger()  # free cameras
+    window.activateWindow()  # shortcuts go to the active window
+    qtbot.waitUntil(window.isActiveWindow, timeout=5000)
+    window.viewports.setFocus()
+    qtbot.keyClick(window.viewports, Qt.Key_L)  # the shortcut, typed on the 3D view
     assert not window.scene.linked
     cameras = [r.GetActiveCamera() for r in window.scene.renderers]
     assert cameras[0] is not cameras[1]
     window.link_action.trigger()
     cameras = [r.GetActiveCamera() for r in window.scene.renderers]
     assert cameras[0] is cameras[1]
+    qtbot.keyClick(window.viewports, Qt.Key_Escape)
+    assert window.session.pick is None
 
     spectra_before = window.session.counts["spectra"]
     window.reload_action.trigger()  # the cache makes this quick

@@ -521,6 +521,8 @@ class MainWindow(QMainWindow):
                     text += (f", rank {info['true_rank']:,} of {n:,} "
                              f"(distance {info['true_distance']:.4g})")
                 lines.append(text)
+            lines.append("<span style='color:gray'>markers: magenta = pick, white = best "
+                         "match, green = true correspondent</span>")
         d = s.descriptors
         if d is not None:
             start, stop = s.band_columns
