@@ -23,7 +23,8 @@ from typing import Optional
 import numpy as np
 from qtpy.QtCore import Qt, QTimer
 from qtpy.QtWidgets import (QComboBox, QDockWidget, QFileDialog, QFormLayout, QHBoxLayout,
-                            QHeaderView, QLabel, QPushButton, QSpinBox, QTableWidget,
+                            QHeaderView, QLabel, QPushButton, QScrollArea, QSpinBox,
+                            QTableWidget,
                             QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
 from ..core.perturb import (KINDS, STRENGTHS, Perturbation, ground_truth_path, perturb,
@@ -270,9 +271,14 @@ class PerturbDock(QDockWidget):
         self.table.verticalHeader().setVisible(False)
         self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
         self.table.setEditTriggers(QTableWidget.NoEditTriggers)
-        self.table.setMinimumHeight(120)
+        self.table.setMinimumHeight(90)
         layout.addWidget(self.table, 1)
-        self.setWidget(body)
+        # a crowded dock column would squeeze the rows into each other: scroll instead
+        scroll = QScrollArea(self)
+        scroll.setWidgetResizable(True)
+        scroll.setFrameShape(QScrollArea.NoFrame)
+        scroll.setWidget(body)
+        self.setWidget(scroll)
 
         self._hit_timer = QTimer(self, singleShot=True, interval=HIT_RATE_DELAY_MS)
         self._hit_timer.timeout.connect(self._start_hit_rate)
