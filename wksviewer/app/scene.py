@@ -402,14 +402,17 @@ class Scene:
         points = np.zeros((k + 1, 3))
         points[0, :2] = start
         points[1:, :2] = ends
-        cells = np.c_[np.full(k, 2), np.zeros(k, np.int64), np.arange(1, k + 1)].ravel()
+        # line i joins point 0 (the pick) and point i + 1 (match i)
+        connectivity = np.c_[np.zeros(k, np.int64), np.arange(1, k + 1)].ravel()
         for poly, count in ((self.lines, k), (self.best_line, 1)):
             vtk_points = vtk.vtkPoints()
             vtk_points.SetData(pv.convert_array(points[: count + 1].copy()))
             poly.SetPoints(vtk_points)
             lines = vtk.vtkCellArray()
-            lines.SetCells(count, pv.convert_array(cells[: 3 * count].astype(np.int64),
-                                                   array_type=vtk.VTK_ID_TYPE))
+            offsets = np.arange(0, 2 * count + 1, 2, dtype=np.int64)
+            lines.SetData(pv.convert_array(offsets, array_type=vtk.VTK_ID_TYPE),
+                          pv.convert_array(connectivity[: 2 * count].copy(),
+                                           array_type=vtk.VTK_ID_TYPE))
             poly.SetLines(lines)
         scalars = pv.convert_array(self._line_distances.copy(), name="distance")
         self.lines.GetCellData().SetScalars(scalars)

@@ -196,7 +196,8 @@ def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
     Returns
     -------
     Descriptors
-        ``values`` are (n_i, M) float32, one per slot, C-contiguous.
+        ``values`` are (n_i, M) float32, one per slot, C-contiguous views of one stacked
+        (Σ n_i, M) array (their ``.base``).
     """
     spectra = [s.spectrum for s in slots]
     p = parameters
@@ -208,9 +209,17 @@ def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
         grid = time_grid(*spectra, n_times=p.n_energies)
         filters = [hks_filters(s.evals, grid, scaled=(p.kind == "shks")) for s in spectra]
         axis, metric, delta = grid.log_times, "l2", 1.0
-    values = tuple(np.ascontiguousarray(slot.squared32[:, :spectrum.k] @ f.astype(np.float32))
-                   for slot, spectrum, f in zip(slots, spectra, filters))
-    return Descriptors(p.kind, values, axis, metric, delta, grid)
+    # one (n_A + n_B, M) block, each slot's matrix a view of it: a pick then runs one
+    # parallel distance kernel over both meshes instead of two
+    sizes = [spectrum.n_vertices for spectrum in spectra]
+    stacked = np.empty((sum(sizes), axis.shape[0]), np.float32)
+    values, start = [], 0
+    for slot, spectrum, f, n in zip(slots, spectra, filters, sizes):
+        block = stacked[start:start + n]
+        np.matmul(slot.squared32[:, :spectrum.k], f.astype(np.float32), out=block)
+        values.append(block)
+        start += n
+    return Descriptors(p.kind, tuple(values), axis, metric, delta, grid)
 
 
 class CorrespondenceError(ValueError):
@@ -501,10 +510,19 @@ class Session:
             d = self.descriptors
             start, stop = self.band_columns
             query = self.slots[pick.slot].values32[pick.vertex]
-            for slot, current in enumerate(self.slots):
-                if current.ready:
-                    self.distances[slot] = feature_distance(d.metric, query, current.values32,
-                                                            d.delta, (start, stop))
+            ready = sorted(self._columns, key=self._columns.get)
+            stacked = d.values[0].base
+            if stacked is not None and sum(v.shape[0] for v in d.values) == stacked.shape[0]:
+                together = feature_distance(d.metric, query, stacked, d.delta, (start, stop))
+                offset = 0
+                for slot in ready:
+                    n = self.slots[slot].values32.shape[0]
+                    self.distances[slot] = together[offset:offset + n]
+                    offset += n
+            else:
+                for slot in ready:
+                    self.distances[slot] = feature_distance(
+                        d.metric, query, self.slots[slot].values32, d.delta, (start, stop))
             other = 1 - pick.slot
             if self.distances[other] is not None:
                 k = min(self.parameters.n_matches, self.distances[other].shape[0])
