@@ -146,18 +146,6 @@ def main(argv=None) -> int:
     print(f"two spectra in subprocesses: {process_seconds:.1f} s, max gap "
           f"{stall_process[0]:.0f} ms", flush=True)
 
-    stall_thread = None
-    if args.thread_baseline_vertices:
-        mesh = torus(args.thread_baseline_vertices)
-        job = ThreadJob("thread", lambda p, c: compute_spectrum(mesh, args.eigenpairs,
-                                                                cache=False, progress=p,
-                                                                cancel=c))
-        t = time.perf_counter()
-        stall_thread = heartbeat_during(app, job.start, lambda: not job.running)
-        thread_seconds = time.perf_counter() - t
-        print(f"one spectrum of {mesh.n_vertices} vertices in a thread: {thread_seconds:.1f} s, "
-              f"max gap {stall_thread[0]:.0f} ms", flush=True)
-
     # 1 and 2: the session's compute paths
     session = Session()
     for slot, (mesh, spectrum) in enumerate(zip(meshes, spectra)):
@@ -187,6 +175,20 @@ def main(argv=None) -> int:
         d.distances(0, session.pick.vertex)
 
     core_sigma_ms = time_it(core_sigma, max(5, args.repeat // 3))
+    # the thread baseline comes last: after it, this process's numba and BLAS ran on one
+    # thread (seen here, cause not found), which would spoil the figures above
+    stall_thread = None
+    if args.thread_baseline_vertices:
+        mesh = torus(args.thread_baseline_vertices)
+        job = ThreadJob("thread", lambda p, c: compute_spectrum(mesh, args.eigenpairs,
+                                                                cache=False, progress=p,
+                                                                cancel=c))
+        t = time.perf_counter()
+        stall_thread = heartbeat_during(app, job.start, lambda: not job.running)
+        thread_seconds = time.perf_counter() - t
+        print(f"one spectrum of {mesh.n_vertices} vertices in a thread: {thread_seconds:.1f} s, "
+              f"max gap {stall_thread[0]:.0f} ms", flush=True)
+
     load_after = os.getloadavg()
 
     n = meshes[0].n_vertices
