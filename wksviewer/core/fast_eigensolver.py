@@ -97,8 +97,10 @@ class Certificate:
 
 
 #: Relative M⁻¹-norm residual every returned pair must reach; it bounds the relative
-#: eigenvalue error (a rigorous bound, usually pessimistic by many orders of magnitude).
-TOLERANCE = 1e-9
+#: eigenvalue error (a rigorous bound, usually pessimistic by many orders of magnitude:
+#: measured errors are 1e-13). Rounding puts a floor of about eps·λ_max/λ under it, which
+#: reached 1.1e-9 for λ₁ of a 50k-vertex torus, so 1e-9 would refuse good results there.
+TOLERANCE = 1e-8
 #: Relative gap between consecutive eigenvalues that may hold the inertia shift σ_c.
 GAP = 1e-5
 #: Largest tolerated ‖XᵀMX − I‖_∞.
