@@ -132,10 +132,10 @@ def test_ground_truth_file(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("0\n1\n", "has 2 entries, expected 3"),
-    ("0\n1\n7\n", "line 3: vertex 7 is out of range"),
-    ("0\nabc\n1\n", "line 2: expected one integer"),
-    ("0\n-2\n1\n", "line 2: vertex -2 is out of range"),
+    ("0\n1\n", "holds 2 indices, but the mesh has 3 vertices (one line per vertex of B"),
+    ("0\n1\n7\n", "line 3: vertex 7, but the source mesh has only 3"),
+    ("0\nabc\n1\n", "line 2: 'abc' is not a vertex index"),
+    ("0\n-2\n1\n", "line 2: -2 is not a vertex index"),
 ])
 def test_bad_ground_truth_file_names_file_and_problem(tmp_path, text, message):
     path = tmp_path / "gt.txt"
@@ -143,6 +143,20 @@ def test_bad_ground_truth_file_names_file_and_problem(tmp_path, text, message):
     with pytest.raises(GroundTruthError) as info:
         Correspondence.read(path, 3, 3)
     assert str(path) in str(info.value) and message in str(info.value)
+
+
+def test_evaluation_reads_ground_truth_with_the_perturb_reader(tmp_path):
+    """One reader, one error class: evaluate's are perturb's (the format ``OUT.gt.txt`` has)."""
+    from wksviewer.core import evaluate, perturb
+    from wksviewer.core.mesh import MeshError
+
+    assert evaluate.GroundTruthError is perturb.GroundTruthError
+    assert issubclass(GroundTruthError, MeshError) and issubclass(GroundTruthError, ValueError)
+    truth = np.array([3, -1, 0, 2, 2], dtype=np.int64)
+    path = tmp_path / "b.gt.txt"
+    perturb.write_ground_truth(path, truth)
+    assert np.array_equal(Correspondence.read(path, 4, 5).source_of_target,
+                          perturb.read_ground_truth(path, 5, 4))
 
 
 def test_identity_needs_equal_counts():
@@ -263,7 +277,7 @@ def test_eval_command_bad_ground_truth_exits_2(tmp_path, capsys):
     assert main(["eval", str(a), str(a), "--gt", str(gt), "--k", "20"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("wksviewer: error: ") and str(gt) in err
-    assert f"expected {mesh.n_vertices}" in err and "Traceback" not in err
+    assert f"but the mesh has {mesh.n_vertices} vertices" in err and "Traceback" not in err
 
 
 def test_eval_command_unequal_meshes_need_a_map(tmp_path, capsys):

@@ -13,8 +13,9 @@ curve is the share of reference points whose error is at most a threshold, for t
 [0, 0.25]. Geodesics: see :mod:`.geodesic` (heat method or exact on the edge graph).
 
 Ground truth (:class:`Correspondence`): for each vertex of B the vertex of A it corresponds to,
-or −1. A reference point whose vertex has no counterpart on B is left out; one with several
-(B finer than A) counts its best-ranked counterpart.
+or −1 (the file format :func:`~wksviewer.core.perturb.read_ground_truth` reads). A reference
+point whose vertex has no counterpart on B is left out; one with several (B finer than A) counts
+its best-ranked counterpart.
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ from __future__ import annotations
 import csv
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
@@ -33,6 +33,7 @@ from .geodesic import GEODESIC_NAMES, GeodesicSolver
 from .jobs import CancelFn, ProgressFn, check_cancel, sub_progress
 from .matching import farthest_point_features
 from .mesh import Mesh
+from .perturb import GroundTruthError, read_ground_truth
 from .spectrum import Spectrum
 
 __all__ = ["Correspondence", "GroundTruthError", "ReferenceSpec", "parse_references",
@@ -47,10 +48,6 @@ SUMMARY_PERCENTS = (0.5, 1.0, 2.0)
 PRINCETON_THRESHOLD = 0.05
 #: Thresholds of the Princeton curve (errors at unit area).
 PRINCETON_THRESHOLDS = np.linspace(0.0, 0.25, 51)
-
-
-class GroundTruthError(ValueError):
-    """A ground-truth file or map that does not fit the meshes."""
 
 
 @dataclass(frozen=True)
@@ -91,31 +88,11 @@ class Correspondence:
 
     @classmethod
     def read(cls, path, n_a: int, n_b: int) -> "Correspondence":
-        """Read one integer per line: line j holds the vertex of A that vertex j of B corresponds
-        to (−1: none). Blank lines and ``#`` comments are ignored; exactly n_b values."""
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise GroundTruthError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})"
-                                   ) from None
-        values = []
-        for number, line in enumerate(text.splitlines(), 1):
-            line = line.split("#", 1)[0].strip()
-            if not line:
-                continue
-            if not re.fullmatch(r"-?\d+", line):
-                raise GroundTruthError(f"{path}: line {number}: expected one integer (a vertex "
-                                       f"of A, or -1), got {line[:40]!r}")
-            value = int(line)
-            if not -1 <= value < n_a:
-                raise GroundTruthError(f"{path}: line {number}: vertex {value} is out of range "
-                                       f"(A has {n_a} vertices; -1 means none)")
-            values.append(value)
-        if len(values) != n_b:
-            raise GroundTruthError(f"{path}: has {len(values)} entries, expected {n_b} (one per "
-                                   f"vertex of B)")
-        return cls(np.asarray(values, np.int64), n_a)
+        """Read a ground-truth file: line j holds the vertex of A that vertex j of B corresponds
+        to (−1: none); blank lines and ``#`` comments are ignored; exactly n_b values. See
+        :func:`~wksviewer.core.perturb.read_ground_truth`, which does the reading and raises
+        :class:`GroundTruthError` naming the file (and line)."""
+        return cls(read_ground_truth(path, n_b, n_a), n_a)
 
     def targets(self, source: int) -> np.ndarray:
         """Vertices of B that correspond to vertex ``source`` of A (often one, maybe none)."""

@@ -97,7 +97,9 @@ class PerturbError(ValueError):
 
 
 class GroundTruthError(MeshError):
-    """A ground-truth file that cannot be used. The message names the file and the problem."""
+    """A ground-truth (correspondence) file or map that cannot be used. The message names the
+    file and the problem. The one error class for such files: :mod:`.evaluate` and the viewer
+    raise it too."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -889,18 +891,22 @@ def write_ground_truth(path, ground_truth: np.ndarray) -> None:
 
 
 def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> np.ndarray:
-    """Read a map written by :func:`write_ground_truth` and check it fits its mesh.
+    """Read a correspondence (ground-truth) file and check it fits its meshes.
 
-    One integer per line, in the perturbed mesh's vertex order; blank lines and text after
-    ``#`` are ignored (the format :class:`~wksviewer.core.evaluate.Correspondence` reads too).
+    The project's one convention for such files, written by :func:`write_ground_truth` and read
+    by ``wksviewer eval --gt``, :class:`~wksviewer.core.evaluate.Correspondence` and the
+    viewer: line j holds the vertex of A (the source) that vertex j of B (the perturbed or
+    target mesh) corresponds to, counting from 0, or −1 for none; exactly n_B lines. Blank
+    lines and text after ``#`` are ignored.
 
     Parameters
     ----------
     path : str or Path
     n_vertices : int
-        Vertices of the perturbed mesh: the file must have exactly this many lines.
+        n_B, vertices of the perturbed (target) mesh: the file must have exactly this many
+        indices.
     n_source : int, optional
-        Vertices of the source mesh: every index must be below it.
+        n_A, vertices of the source mesh: every index must be below it.
 
     Returns
     -------
@@ -940,7 +946,8 @@ def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> 
     values = np.asarray(values, dtype=np.int64)
     if values.size != n_vertices:
         raise GroundTruthError(f"{label}: holds {values.size} indices, but the mesh has "
-                               f"{n_vertices} vertices (one line per vertex, in the mesh's order)")
+                               f"{n_vertices} vertices (one line per vertex of B, in B's order, "
+                               "holding its vertex on A or -1)")
     low = values < -1
     if low.any():
         first = int(np.flatnonzero(low)[0])
