@@ -38,8 +38,8 @@ def pair(tmp_path_factory):
     write_mesh(a, mesh)
     write_mesh(b, other)
     truth = np.argsort(perm)  # vertex i of A is vertex truth[i] of B
-    gt = folder / "a_to_b.txt"
-    gt.write_text("\n".join(str(int(t)) for t in truth) + "\n")
+    gt = folder / "b.gt.txt"  # line j: the vertex of A that vertex j of B is
+    gt.write_text("\n".join(str(int(t)) for t in perm) + "\n")
     return {"a": a, "b": b, "mesh": mesh, "other": other, "truth": truth, "gt": gt}
 
 

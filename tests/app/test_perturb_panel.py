@@ -94,14 +94,29 @@ def test_make_b_keeps_the_ground_truth_and_reports_rank_and_hit_rate(qtbot, make
     assert f"vertex {true}, rank {rank:,} of {expected.mesh.n_vertices:,}" in text
     assert ("a hit" if rank <= top else "a miss") in text
 
+    # the session holds B's map to A, so the viewer's green marker sits on the true match
+    assert np.array_equal(session.correspondence, expected.ground_truth)
+    assert session.true_correspondent() == true
+    poly, actor = window.scene.true_markers[1]
+    assert actor.GetVisibility()
+    np.testing.assert_allclose(poly.points[0], expected.mesh.vertices[true])
+    assert f"<b>True correspondent</b> (ground truth): vertex {true}" in window.info_label.text()
+
     # a pick on B maps back through the ground truth
     session.set_pick(1, 5)
     assert f"A, vertex {expected.ground_truth[5]}, rank" in dock.pick_label.text()
+    settle(qtbot, window)
+    poly, actor = window.scene.true_markers[0]
+    assert actor.GetVisibility()
+    np.testing.assert_allclose(poly.points[0], source.vertices[expected.ground_truth[5]])
 
-    # a vertex of A that the holes removed has no counterpart
+    # a vertex of A that the holes removed has no counterpart, and no green marker
     removed = int(np.flatnonzero(inverse < 0)[0])
     session.set_pick(0, removed)
     assert "was removed by the perturbation" in dock.pick_label.text()
+    settle(qtbot, window)
+    assert session.true_correspondent() is None
+    assert not any(actor.GetVisibility() for _, actor in window.scene.true_markers)
 
     # the hit rate: the same 300 references ranked in plain numpy on the session's values
     rate = dock.history[-1]
@@ -207,3 +222,8 @@ def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_wi
     qtbot.waitUntil(lambda: window.last_error is not None and not window.jobs, timeout=30000)
     assert "bad.gt.txt" in window.last_error and "holds 2 indices" in window.last_error
     assert session.slots[1].mesh.hash == shown
+    assert np.array_equal(session.correspondence, expected.ground_truth)  # B's map stays too
+
+    # another B replaces the perturbed one: its ground truth goes with it
+    session.set_mesh(1, load_mesh(tube_file))
+    assert session.correspondence is None

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from wksviewer.app.state import (CorrespondenceError, Parameters, Session, fast_descriptors,
+from wksviewer.app.state import (GroundTruthError, Parameters, Session, fast_descriptors,
                                  load_correspondence)
 from wksviewer.core import compute_descriptors, load_mesh
 
@@ -113,27 +113,103 @@ def test_true_correspondent_by_vertex_order_and_by_file(session, tmp_path):
     session.set_parameters(vertex_order=False)
     assert session.true_correspondent() is None
     n = session.slots[0].mesh.n_vertices
-    permutation = np.roll(np.arange(n), 5)
+    source_of_target = np.roll(np.arange(n), 5)  # line j: the vertex of A that B's j is
     path = tmp_path / "map.txt"
-    path.write_text("\n".join(str(i) for i in permutation))
+    path.write_text("\n".join(str(i) for i in source_of_target))
     session.set_correspondence(load_correspondence(path, n, n), str(path))
-    assert session.true_correspondent() == permutation[11]
-    session.set_pick(1, int(permutation[30]))
-    assert session.true_correspondent() == 30
+    assert session.true_correspondent() == int(np.flatnonzero(source_of_target == 11)[0]) == 16
+    session.set_pick(1, 30)
+    assert session.true_correspondent() == source_of_target[30] == 25
+
+
+def _partial_map(n_a: int, n_b: int) -> np.ndarray:
+    """B → A: B's 0 has no correspondent, B's 1 and 2 both come from A's 7, A's 3 has none."""
+    mapping = np.arange(n_b) % n_a
+    mapping[0] = -1
+    mapping[[1, 2]] = 7
+    mapping[mapping == 3] = -1
+    return mapping
+
+
+def test_minus_one_and_a_vertex_of_a_without_correspondent_give_none(session):
+    n = session.slots[0].mesh.n_vertices
+    session.set_correspondence(_partial_map(n, n))
+    session.set_pick(1, 0)
+    assert session.true_correspondent() is None
+    assert session.summary()["true"] is None
+    session.set_pick(1, 5)
+    assert session.true_correspondent() == 5
+    session.set_pick(0, 3)
+    assert session.true_correspondent() is None  # no vertex of B comes from A's 3
+    session.set_pick(0, 9)
+    assert session.true_correspondent() == 9
+
+
+def test_several_correspondents_give_the_nearest_in_feature_space(session):
+    n = session.slots[0].mesh.n_vertices
+    session.set_correspondence(_partial_map(n, n))
+    session.set_pick(0, 7)
+    d = session.distances[1]
+    candidates = [1, 2, 7]
+    assert session.true_correspondent() == candidates[int(np.argmin(d[candidates]))]
+
+
+def test_swap_keeps_the_true_correspondent(session):
+    n = session.slots[0].mesh.n_vertices
+    mapping = _partial_map(n, n)
+    session.set_correspondence(mapping)
+    b_mesh = session.slots[1].mesh
+    expected = {}
+    for slot, vertex in [(1, 0), (1, 1), (1, 20), (0, 3), (0, 20), (0, 7)]:
+        session.set_pick(slot, vertex)
+        expected[(slot, vertex)] = session.true_correspondent()
+    assert expected[(1, 1)] == 7 and expected[(1, 20)] == 20 and expected[(0, 20)] == 20
+    session.swap()
+    assert session.slots[0].mesh is b_mesh and session.correspondence is not None
+    for (slot, vertex), true in expected.items():
+        session.set_pick(1 - slot, vertex)  # the same vertex of the same mesh, in its new slot
+        assert session.true_correspondent() == true, (slot, vertex)
+    # the maps read from the meshes' new places: B (the old A) → A (the old B)
+    assert session.target_of_source() is session.correspondence
+    inverse = session.source_of_target()
+    has = inverse >= 0
+    assert np.array_equal(np.flatnonzero(has), np.unique(mapping[mapping >= 0]))
+    assert np.array_equal(mapping[inverse[has]], np.flatnonzero(has))
+    assert inverse[7] == 1  # the lowest of B's 1, 2 and 7, which all come from A's 7
+    session.swap()
+    assert np.array_equal(session.source_of_target(), mapping)
+
+
+def test_a_ground_truth_belongs_to_its_meshes(session, meshes):
+    n = session.slots[0].mesh.n_vertices
+    session.set_correspondence(np.arange(n)[::-1].copy(), "map.txt")
+    session.set_mesh(1, load_mesh(meshes["b"]), str(meshes["b"]))  # the same file again
+    assert session.correspondence is not None and session.correspondence_path == "map.txt"
+    session.set_mesh(1, session.slots[0].mesh)  # another mesh, with fitting vertex counts
+    assert session.correspondence is None and session.correspondence_path is None
+    with pytest.raises(GroundTruthError, match="has 3 entries, but B has"):
+        session.set_correspondence(np.arange(3))
+    with pytest.raises(GroundTruthError, match="-1 \\(none\\)"):
+        session.set_correspondence(np.full(n, n))
 
 
 def test_correspondence_file_errors_name_the_file(tmp_path):
     path = tmp_path / "bad.txt"
     path.write_text("0\n1\nx\n")
-    with pytest.raises(CorrespondenceError, match="bad.txt: line 3"):
+    with pytest.raises(GroundTruthError, match="bad.txt: line 3"):
         load_correspondence(path, 3, 3)
     path.write_text("0\n1\n")
-    with pytest.raises(CorrespondenceError, match="has 2 indices, but mesh A has 3"):
-        load_correspondence(path, 3, 3)
+    with pytest.raises(GroundTruthError) as info:  # n_A = 2 would fit; n_B = 3 lines are due
+        load_correspondence(path, 2, 3)
+    assert str(info.value).startswith(str(path))
+    assert "holds 2 indices, but the mesh has 3 vertices (one line per vertex of B" in \
+        str(info.value)
     path.write_text("0\n1\n3\n")
-    with pytest.raises(CorrespondenceError, match="index 3 is outside"):
+    with pytest.raises(GroundTruthError, match="line 3: vertex 3, but the source mesh has only 3"):
         load_correspondence(path, 3, 3)
-    with pytest.raises(CorrespondenceError, match="cannot be read"):
+    path.write_text("0\n-1\n2\n")
+    assert load_correspondence(path, 3, 3).tolist() == [0, -1, 2]
+    with pytest.raises(GroundTruthError, match="missing.txt: no such file"):
         load_correspondence(tmp_path / "missing.txt", 3, 3)
 
 

@@ -241,21 +241,26 @@ def test_drop_a_file_on_the_right_half(make_window, meshes, qtbot):
 def test_correspondence_file_marks_the_true_match(two, qtbot, tmp_path):
     window = two
     n = window.session.slots[0].mesh.n_vertices
-    mapping = np.roll(np.arange(n), 1)
-    path = tmp_path / "map.txt"
-    path.write_text("\n".join(map(str, mapping)))
+    source_of_target = np.roll(np.arange(n), 1)  # line j: the vertex of A that B's j is
+    source_of_target[7] = -1  # B's 7 has none (A's 6 then has none either)
+    path = tmp_path / "b.gt.txt"
+    path.write_text("\n".join(map(str, source_of_target)))
     assert window.load_correspondence_file(str(path))
     window.session.set_pick(0, 40)
     settle(qtbot, window)
-    assert window.session.true_correspondent() == mapping[40]
+    assert window.session.true_correspondent() == 41
     poly, actor = window.scene.true_markers[1]
     assert actor.GetVisibility()
-    np.testing.assert_allclose(poly.points[0], window.session.slots[1].mesh.vertices[mapping[40]])
+    np.testing.assert_allclose(poly.points[0], window.session.slots[1].mesh.vertices[41])
     assert "(file)" in window.info_label.text()
+    window.session.set_pick(1, 7)
+    settle(qtbot, window)
+    assert window.session.true_correspondent() is None
+    assert not any(actor.GetVisibility() for _, actor in window.scene.true_markers)
     bad = tmp_path / "bad.txt"
     bad.write_text("1\n2\n")
     assert not window.load_correspondence_file(str(bad))
-    assert "bad.txt" in window.last_error
+    assert "bad.txt" in window.last_error and f"the mesh has {n} vertices" in window.last_error
     window.error_dialog.close()
 
 

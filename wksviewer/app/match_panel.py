@@ -99,9 +99,13 @@ class MatchResult:
 
 
 def truth_from_session(session) -> Optional[np.ndarray]:
-    """(n_A,) int64 map A → B from the session (a loaded file wins over vertex order), or None."""
+    """(n_A,) int64 map A → B from the session (a loaded file wins over vertex order), or None.
+
+    The session holds the ground truth B → A (−1: none); it is inverted here. The matching is
+    judged only when every vertex of A has a correspondent on B: otherwise None."""
     if session.correspondence is not None:
-        return np.asarray(session.correspondence, np.int64)
+        truth = session.target_of_source()
+        return truth if truth is not None and (truth >= 0).all() else None
     if session.parameters.vertex_order and session.vertex_order_applies():
         return np.arange(session.slots[0].mesh.n_vertices)
     return None

@@ -391,9 +391,10 @@ class PerturbDock(QDockWidget):
             return
         self.lab.set_result(source, result)
         self.measured_key = None
-        if s.correspondence is not None:  # a file's map belongs to the B it replaces
-            s.set_correspondence(None)
-        s.set_mesh(1, result.mesh, path)
+        s.set_mesh(1, result.mesh, path)  # drops the ground truth of the B it replaces
+        # B's map to A is the session's ground truth: the viewer's green marker and the info
+        # panel show the true correspondent, None where a vertex has none (a hole, say)
+        s.set_correspondence(result.ground_truth)
         job = self.window_.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
             job.cancelled.connect(lambda: self._stop_sweep("cancelled"))

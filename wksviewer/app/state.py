@@ -28,8 +28,9 @@ from ..core import Descriptors, Mesh, Spectrum, best_matches
 from ..core.signatures import energy_grid, hks_filters, time_grid, wks_filters
 from ..core.descriptors import KIND_NAMES, KINDS
 from ..core.distance import feature_distance
+from ..core.perturb import GroundTruthError, correspondents, read_ground_truth
 
-__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "CorrespondenceError",
+__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "GroundTruthError",
            "load_correspondence", "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
 
 log = logging.getLogger(__name__)
@@ -222,12 +223,10 @@ def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
     return Descriptors(p.kind, tuple(values), axis, metric, delta, grid)
 
 
-class CorrespondenceError(ValueError):
-    """A correspondence file that cannot be used; the message names the file and the problem."""
-
-
 def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
-    """Read a correspondence file: line i holds the 0-based index on B of vertex i of A.
+    """Read a correspondence file in the project's one convention (what ``wksviewer perturb``
+    writes as ``OUT.gt.txt``): line j holds the vertex of A that vertex j of B corresponds to,
+    counting from 0, or −1 for none; exactly n_B lines.
 
     Parameters
     ----------
@@ -237,38 +236,16 @@ def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
 
     Returns
     -------
-    (n_source,) int64, values in [0, n_target)
+    (n_target,) int64
+        The map B → A, values in [−1, n_source).
 
     Raises
     ------
-    CorrespondenceError
+    GroundTruthError
+        Naming the file (and line) and the problem; see
+        :func:`wksviewer.core.perturb.read_ground_truth`, which does the reading.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise CorrespondenceError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    values = []
-    for number, line in enumerate(text.splitlines(), 1):
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        try:
-            values.append(int(line.split()[0]))
-        except ValueError:
-            raise CorrespondenceError(f"{path}: line {number}: {line[:30]!r} is not a vertex "
-                                      "index") from None
-    if not values:
-        raise CorrespondenceError(f"{path}: the file holds no vertex indices")
-    if len(values) != n_source:
-        raise CorrespondenceError(f"{path}: has {len(values)} indices, but mesh A has "
-                                  f"{n_source} vertices (one line per vertex of A)")
-    mapping = np.asarray(values, np.int64)
-    if mapping.min() < 0 or mapping.max() >= n_target:
-        bad = int(mapping.max()) if mapping.max() >= n_target else int(mapping.min())
-        raise CorrespondenceError(f"{path}: index {bad} is outside mesh B's 0..{n_target - 1} "
-                                  "(indices count from 0)")
-    return mapping
+    return read_ground_truth(path, n_target, n_source)
 
 
 class Session:
@@ -300,8 +277,12 @@ class Session:
         self._columns: dict[int, int] = {}
         self.distances: list[Optional[np.ndarray]] = [None, None]
         self.matches: Optional[Matches] = None
-        #: (n_A,) int64 mapping A → B from a file, or None
+        #: (n,) int64 ground truth, or None: for each vertex of the mesh in
+        #: :attr:`correspondence_slot` the vertex of the other mesh it corresponds to, −1 for
+        #: none. As loaded it is the file's map B → A (slot 1); :meth:`swap` moves the meshes
+        #: and flips this slot instead of inverting the map, which would lose many-to-one maps.
         self.correspondence: Optional[np.ndarray] = None
+        self.correspondence_slot: int = 1
         self.correspondence_path: Optional[str] = None
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
@@ -316,17 +297,18 @@ class Session:
 
         A pick on this slot is dropped; a pick on the other slot is kept.
         """
+        old = self.slots[slot].mesh
         self.slots[slot] = Slot(mesh=mesh, path=path)
         if self.pick is not None and self.pick.slot == slot:
             self.pick = None
             self.pick_changed.emit(None)
-        if self.correspondence is not None:
-            n = [s.mesh.n_vertices if s.mesh else None for s in self.slots]
-            if (n[0] is not None and n[0] != self.correspondence.shape[0]) or \
-               (n[1] is not None and self.correspondence.max() >= n[1]):
-                self.correspondence = None
-                self.correspondence_path = None
-                self.correspondence_changed.emit()
+        if self.correspondence is not None and (mesh is None or old is None
+                                                or mesh.hash != old.hash):
+            # a ground truth belongs to the two meshes it was made for (re-reading the same
+            # file keeps it; any other mesh drops it, even one with fitting vertex counts)
+            self.correspondence = None
+            self.correspondence_path = None
+            self.correspondence_changed.emit()
         self.mesh_changed.emit(slot)
         self._update_descriptors()
 
@@ -359,16 +341,8 @@ class Session:
         """Exchange A and B, keeping the pick on the same mesh."""
         self.slots.reverse()
         if self.correspondence is not None:
-            # a map A→B becomes B→A: invert where it is a bijection, drop it otherwise
-            mapping = self.correspondence
-            n_b = self.slots[0].mesh.n_vertices if self.slots[0].mesh else 0
-            if n_b == mapping.shape[0] and np.unique(mapping).shape[0] == mapping.shape[0]:
-                inverse = np.empty_like(mapping)
-                inverse[mapping] = np.arange(mapping.shape[0])
-                self.correspondence = inverse
-            else:
-                self.correspondence = None
-                self.correspondence_path = None
+            # the map still goes from the same mesh to the same mesh; only its slot moved
+            self.correspondence_slot = 1 - self.correspondence_slot
             self.correspondence_changed.emit()
         if self.pick is not None:
             self.pick = Pick(1 - self.pick.slot, self.pick.vertex)
@@ -427,11 +401,62 @@ class Session:
     # ------------------------------------------------------------------ correspondence
 
     def set_correspondence(self, mapping: Optional[np.ndarray], path: Optional[str] = None):
-        """A map from A's vertices to B's (from :func:`load_correspondence`), or None."""
-        self.correspondence = None if mapping is None else np.asarray(mapping, np.int64)
+        """Set the ground truth B → A, or clear it with None.
+
+        Parameters
+        ----------
+        mapping : (n_B,) int, or None
+            For each vertex of B (slot 1) the vertex of A it corresponds to, −1 for none (as
+            :func:`load_correspondence` returns it, or the ``ground_truth`` of a
+            :class:`~wksviewer.core.perturb.Perturbation`).
+        path : str, optional
+            The file it came from (None for a map made in the session).
+
+        Raises
+        ------
+        GroundTruthError
+            A map that does not fit the meshes in the slots.
+        """
+        if mapping is not None:
+            mapping = np.asarray(mapping)
+            n_a, n_b = (s.mesh.n_vertices if s.mesh is not None else None for s in self.slots)
+            if mapping.ndim != 1 or not np.issubdtype(mapping.dtype, np.integer):
+                raise GroundTruthError(f"a ground truth is a (n_B,) integer map, got "
+                                       f"{mapping.dtype} {mapping.shape}")
+            if n_b is not None and mapping.shape[0] != n_b:
+                raise GroundTruthError(f"the ground truth has {mapping.shape[0]} entries, but B "
+                                       f"has {n_b} vertices")
+            top = n_a if n_a is not None else np.iinfo(np.int64).max
+            if mapping.size and (mapping.min() < -1 or mapping.max() >= top):
+                raise GroundTruthError(f"the ground truth holds {mapping.min()}..{mapping.max()}, "
+                                       f"but a vertex of A is -1 (none) or 0..{top - 1}")
+            mapping = mapping.astype(np.int64)
+        self.correspondence = mapping
+        self.correspondence_slot = 1
         self.correspondence_path = path if mapping is not None else None
         self.correspondence_changed.emit()
         self._update_distances()
+
+    def source_of_target(self) -> Optional[np.ndarray]:
+        """(n_B,) int64: for each vertex of B the vertex of A (−1: none), or None without a
+        ground truth. After a swap the stored map goes A → B and is inverted here (where several
+        vertices of A map to one of B, the lowest index is taken)."""
+        return self._map_from(1)
+
+    def target_of_source(self) -> Optional[np.ndarray]:
+        """(n_A,) int64: for each vertex of A a vertex of B it corresponds to (−1: none; the
+        lowest index where several do), or None without a ground truth."""
+        return self._map_from(0)
+
+    def _map_from(self, slot: int) -> Optional[np.ndarray]:
+        if self.correspondence is None:
+            return None
+        if slot == self.correspondence_slot:
+            return self.correspondence
+        mesh = self.slots[slot].mesh
+        if mesh is None:
+            return None
+        return correspondents(self.correspondence, mesh.n_vertices)
 
     def vertex_order_applies(self) -> bool:
         """Both meshes are there and have the same vertex count."""
@@ -439,18 +464,28 @@ class Session:
         return a is not None and b is not None and a.n_vertices == b.n_vertices
 
     def true_correspondent(self) -> Optional[int]:
-        """The vertex on the other mesh that truly corresponds to the pick, if known.
+        """The vertex on the other mesh that truly corresponds to the pick, if known, else None.
 
-        A loaded correspondence file wins over vertex order.
+        A ground truth (file or Perturb dock) wins over vertex order. For a pick on the mesh
+        the map is indexed by (B, as loaded) it is the map's entry, None for −1. For a pick on
+        the other mesh it is a vertex whose entry is the pick, None if there is none; where
+        several are (B finer than A there), the one with the smallest feature distance to the
+        pick, the lowest index among equals or while distances are not there yet.
         """
         if self.pick is None or self.slots[1 - self.pick.slot].mesh is None:
             return None
         vertex = self.pick.vertex
         if self.correspondence is not None:
-            if self.pick.slot == 0:
-                return int(self.correspondence[vertex])
+            if self.pick.slot == self.correspondence_slot:
+                true = int(self.correspondence[vertex])
+                return true if true >= 0 else None
             hits = np.flatnonzero(self.correspondence == vertex)
-            return int(hits[0]) if hits.size else None
+            if hits.size == 0:
+                return None
+            d = self.distances[1 - self.pick.slot]
+            if hits.size > 1 and d is not None:
+                return int(hits[np.argmin(d[hits])])  # argmin: the first of equal distances
+            return int(hits[0])
         if self.parameters.vertex_order and self.vertex_order_applies():
             return vertex
         return None

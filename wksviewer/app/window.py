@@ -27,7 +27,7 @@ from superqt.utils import qthrottled
 from ..core.descriptors import KIND_NAMES, KINDS
 from .docks import DOCK_FACTORIES
 from .scene import Scene
-from .state import (COLORMAPS, SLOT_NAMES, CorrespondenceError, Session, load_correspondence)
+from .state import (COLORMAPS, SLOT_NAMES, GroundTruthError, Session, load_correspondence)
 from .workers import Job, load_job, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER", "RECENT_LIMIT"]
@@ -166,9 +166,11 @@ class MainWindow(QMainWindow):
         self.swap_action = self._action("S&wap A and B", self.swap, "X")
         self.correspondence_action = self._action(
             "Load &correspondence…", self.correspondence_dialog,
-            tip="A text file: line i holds the vertex of B that matches vertex i of A")
+            tip="A text file, one line per vertex of B: line j holds the vertex of A that "
+                "vertex j of B corresponds to (from 0), or -1 for none — the OUT.gt.txt that "
+                "`wksviewer perturb` writes")
         self.clear_correspondence_action = self._action(
-            "Clear correspondence file", lambda: self.session.set_correspondence(None))
+            "Clear correspondence", lambda: self.session.set_correspondence(None))
         self.screenshot_action = self._action("Save &screenshot…", self.screenshot_dialog,
                                               "Ctrl+P", tip="Save the window as a PNG image")
         self.quit_action = self._action("&Quit", self.close, "Ctrl+Q")
@@ -514,7 +516,8 @@ class MainWindow(QMainWindow):
                              f"({s.matches.distances[0]:.3g}) … red = k-th "
                              f"({s.matches.distances[-1]:.3g}); white = best match")
             if info["true"] is not None:
-                how = "file" if s.correspondence is not None else "vertex order"
+                how = ("file" if s.correspondence_path else "ground truth"
+                       if s.correspondence is not None else "vertex order")
                 text = f"<b>True correspondent</b> ({how}): vertex {info['true']}"
                 if info["true_rank"] is not None:
                     n = s.distances[s.matches.target].shape[0]
@@ -656,8 +659,9 @@ class MainWindow(QMainWindow):
         self.session.swap()
 
     def correspondence_dialog(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "Load correspondence (one index of B per "
-                                              "vertex of A, counting from 0)", "",
+        # the one convention of the project, the one `wksviewer perturb` writes as OUT.gt.txt
+        path, _ = QFileDialog.getOpenFileName(self, "Load correspondence (line j: the vertex of "
+                                              "A that vertex j of B is, from 0; -1 for none)", "",
                                               "Text (*.txt *.csv *.vts *.map);;All files (*)")
         if path:
             self.load_correspondence_file(path)
@@ -669,7 +673,7 @@ class MainWindow(QMainWindow):
             return False
         try:
             mapping = load_correspondence(path, a.n_vertices, b.n_vertices)
-        except CorrespondenceError as exc:
+        except GroundTruthError as exc:
             self.show_error(str(exc))
             return False
         self.session.set_correspondence(mapping, path)
