@@ -25,8 +25,11 @@ __all__ = ["solve_lowest", "eigsh_lowest", "dense_lowest", "fast_lowest", "SOLVE
 
 #: Below this many unknowns a dense generalized eigensolver is faster than any sparse one.
 DENSE_LIMIT = 1200
-#: Shift for shift-invert: slightly negative so L - σM is positive definite despite λ_0 = 0.
-SHIFT = -1e-8
+#: Shift for shift-invert, at the unit-area scale the spectrum module uses. Negative so
+#: L − σM is positive definite despite λ_0 = 0; not tiny, because with σ = −1e-8 the c zero
+#: modes of a c-component mesh become 1e8 in the inverted operator and ARPACK's tolerance,
+#: relative to that, costs the other eigenpairs 3e-7 of accuracy (measured on three tori).
+SHIFT = -0.1
 
 
 def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
