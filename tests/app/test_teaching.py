@@ -214,7 +214,7 @@ def test_spectrum_plot_shows_both_spectra(window, shapes):
 def test_examples_menu_opens_shapes_made_in_code(window, qtbot):
     menu = window.examples_menu
     titles = [a.text() for a in menu.actions()]
-    assert len(titles) == 5 and any("Torus" in t for t in titles)
+    assert len(titles) == 6 and any("Torus" in t for t in titles)
     assert menu.menuAction() in window.menu("File").actions()
     torus = next(a for a in menu.actions() if a.objectName() == "example-torus")
     torus.trigger()
@@ -230,6 +230,25 @@ def test_examples_menu_opens_the_demo_pair(window, qtbot):
     names = [p.name for p in demo.demo_files()]
     qtbot.waitUntil(lambda: [getattr(s.mesh, "name", None) for s in window.session.slots]
                     == names, timeout=20000)
+
+
+def test_examples_menu_opens_the_demo_with_a_perturbed_copy(make_window, qtbot):
+    from wksviewer.app.perturb_panel import make_perturb_dock
+    from wksviewer.app.teaching import make_fields_dock, make_signature_dock, make_spectrum_dock
+
+    w = make_window(dock_factories=[make_fields_dock, make_signature_dock, make_spectrum_dock,
+                                    make_perturb_dock])
+    action = next(a for a in w.examples_menu.actions() if a.objectName() == "example-demo-holes")
+    action.trigger()
+    s = w.session
+    assert s.slots[0].mesh.name == demo.demo_files()[0].name
+    qtbot.waitUntil(lambda: s.slots[1].mesh is not None and s.correspondence is not None,
+                    timeout=120000)
+    b = s.slots[1].mesh
+    assert b.n_vertices < s.slots[0].mesh.n_vertices  # the holes took vertices away
+    mapping = s.source_of_target()
+    assert mapping.shape == (b.n_vertices,) and (mapping >= 0).all()
+    np.testing.assert_array_equal(b.vertices, s.slots[0].mesh.vertices[mapping])
 
 
 def test_fields_plotter_closes_with_the_window(make_window):

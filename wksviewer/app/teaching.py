@@ -922,6 +922,7 @@ EXAMPLE_TITLES = {
     "sphere": "Sphere (repeated eigenvalues)",
     "ellipsoid": "Ellipsoid",
     "torus": "Torus",
+    "demo-holes": "Critter and a copy with holes (strength 3, with ground truth)",
 }
 
 
@@ -940,6 +941,9 @@ def open_example(window, key: str) -> None:
             return
         window.open_paths([str(p) for p in paths])
         return
+    if key == "demo-holes":
+        _open_perturbed_demo(window, "holes", 3)
+        return
     meshes = {"sphere-ellipsoid": (demo.sphere(), demo.ellipsoid()),
               "sphere": (demo.sphere(), None), "ellipsoid": (demo.ellipsoid(), None),
               "torus": (demo.torus(), None)}[key]
@@ -951,6 +955,35 @@ def open_example(window, key: str) -> None:
         window.session.set_mesh(slot, mesh, None)
         if mesh is not None:
             window.start_spectrum(slot)
+
+
+def _open_perturbed_demo(window, kind: str, strength: int) -> None:
+    """Demo pose A as A, and B made from it by the Perturb dock (background job, with its
+    ground truth, so the true correspondent and the hit rate show)."""
+    from ..core import demo
+    from ..core.mesh import MeshError, load_mesh
+
+    dock = next((d for d in getattr(window, "docks", []) if d.objectName() == "perturb"), None)
+    if dock is None:
+        window.show_error("this example needs the Perturb dock, which is not loaded")
+        return
+    try:
+        path = demo.demo_files()[0]
+        mesh = load_mesh(path)
+    except (FileNotFoundError, MeshError) as exc:
+        window.show_error(str(exc))
+        return
+    for job in list(getattr(window, "jobs", [])):
+        if getattr(job, "stage", "") == "load":
+            job.cancel()
+    window.session.set_mesh(0, mesh, str(path))
+    window.session.set_mesh(1, None, None)
+    window.start_spectrum(0)
+    dock.kind_box.setCurrentIndex(dock.kind_box.findData(kind))
+    dock.seed_box.setValue(0)
+    dock.show()
+    dock.raise_()
+    dock.make(strength)
 
 
 def install_examples_menu(window) -> QMenu:
