@@ -70,6 +70,12 @@ def _add_descriptors(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="output .npz file")
     p.add_argument("--kind", choices=("wks", "hks", "shks"), default="wks",
                    help="descriptor: wks (default), hks, or shks (scaled HKS)")
+    add_spectrum_arguments(p)
+    p.set_defaults(run=_run_descriptors)
+
+
+def add_spectrum_arguments(p) -> None:
+    """The options every command that computes spectra and descriptors shares."""
     p.add_argument("--k", type=int, default=300, help="number of eigenpairs (default 300)")
     p.add_argument("--energies", type=int, default=100,
                    help="number of energies or times (default 100)")
@@ -77,8 +83,8 @@ def _add_descriptors(sub) -> None:
                    help="σ as a multiple of the energy step δ (default 7)")
     p.add_argument("--laplacian", choices=("auto", "cotan", "robust"), default="auto")
     p.add_argument("--solver", default="auto", help="eigensolver (default auto)")
-    p.add_argument("--no-cache", action="store_true", help="do not read or write the spectrum cache")
-    p.set_defaults(run=_run_descriptors)
+    p.add_argument("--no-cache", action="store_true",
+                   help="do not read or write the spectrum cache")
 
 
 def load_spectra(paths, k, laplacian="auto", solver="auto", cache=True, quiet=False):

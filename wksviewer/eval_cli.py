@@ -16,6 +16,8 @@ __all__ = ["add_eval"]
 
 
 def add_eval(sub) -> None:
+    from .cli import add_spectrum_arguments  # cli imports this module lazily
+
     p = sub.add_parser(
         "eval", help="hit rate of WKS/HKS matches against a ground truth (paper Fig. 8)",
         description="For reference points on A, rank every vertex of B by feature distance and "
@@ -43,15 +45,7 @@ def add_eval(sub) -> None:
     p.add_argument("--plot", metavar="PNG", help="write the curves as an image")
     p.add_argument("--csv", metavar="CSV", help="write the curves as a table "
                    "(measure, descriptor, k, x, value)")
-    p.add_argument("--k", type=int, default=300, help="number of eigenpairs (default 300)")
-    p.add_argument("--energies", type=int, default=100,
-                   help="number of energies or times (default 100)")
-    p.add_argument("--variance", type=float, default=7.0,
-                   help="σ as a multiple of the energy step δ (default 7)")
-    p.add_argument("--laplacian", choices=("auto", "cotan", "robust"), default="auto")
-    p.add_argument("--solver", default="auto", help="eigensolver (default auto)")
-    p.add_argument("--no-cache", action="store_true",
-                   help="do not read or write the spectrum cache")
+    add_spectrum_arguments(p)
     p.set_defaults(run=run_eval)
 
 
