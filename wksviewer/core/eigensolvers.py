@@ -25,11 +25,12 @@ __all__ = ["solve_lowest", "eigsh_lowest", "dense_lowest", "fast_lowest", "SOLVE
 
 #: Below this many unknowns a dense generalized eigensolver is faster than any sparse one.
 DENSE_LIMIT = 1200
-#: Shift for shift-invert, at the unit-area scale the spectrum module uses. Negative so
-#: L − σM is positive definite despite λ_0 = 0; not tiny, because with σ = −1e-8 the c zero
-#: modes of a c-component mesh become 1e8 in the inverted operator and ARPACK's tolerance,
-#: relative to that, costs the other eigenpairs 3e-7 of accuracy (measured on three tori).
-SHIFT = -0.1
+#: Shift for shift-invert: slightly negative so L − σM is positive definite despite λ_0 = 0.
+#: Known cost: the c zero modes of a c-component mesh become 1e8 in the inverted operator,
+#: which costs the other eigenpairs about 3e-7 relative accuracy (measured on three tori).
+#: A shift of −0.1 fixed that but made ARPACK miss one member of the sphere's 7-fold cluster
+#: (tests/core/test_demo.py), so the reference keeps the plain shift until a safer fix.
+SHIFT = -1e-8
 
 
 def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
