@@ -176,11 +176,14 @@ def test_three_components_at_the_solver_and_through_compute_spectrum(tmp_path):
     assert relative_difference(spectrum.evals, reference[3:k + 3]).max() < 1e-8
 
 
-def test_count_below_is_sylvesters_inertia(sphere_problem):
+@pytest.mark.parametrize("ordered", [False, True])
+def test_count_below_is_sylvesters_inertia(sphere_problem, ordered):
     stiffness, mass, reference = sphere_problem
+    order = fast_eigensolver.fill_reducing_order(stiffness) if ordered else None
+    assert (order is not None) == ordered
     for shift in (0.5 * (reference[15] + reference[16]), 0.5 * (reference[35] + reference[36]),
                   -1.0):
-        assert count_below(stiffness, mass, shift) == int((reference < shift).sum())
+        assert count_below(stiffness, mass, shift, order=order) == int((reference < shift).sum())
 
 
 def test_cancel_stops_it(sphere_problem):
@@ -229,12 +232,15 @@ def test_bad_input_is_refused():
         fast_lowest(stiffness, np.zeros_like(mass), 5)
 
 
+@pytest.mark.parametrize("ordered", [False, True])
 @pytest.mark.parametrize("shift", [-1.0, 250.0])
-def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift):
-    # the supernodal kernel (a symmetric factorization) against SciPy's own solve
+def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift, ordered):
+    # the supernodal kernel (a symmetric factorization) against SciPy's own solve, with
+    # SuperLU's ordering and with nested dissection
     stiffness, mass = operators(*sphere(3))
     matrix = (stiffness - shift * sp.diags(mass)).tocsc()
-    factorization = fast_eigensolver._Factorization(matrix)
+    order = fast_eigensolver.fill_reducing_order(stiffness) if ordered else None
+    factorization = fast_eigensolver._Factorization(matrix, order)
     assert factorization._supernodes is not None
     rhs = np.random.default_rng(1).standard_normal((matrix.shape[0], 21))
     ours = factorization.solve(rhs, None)
@@ -248,9 +254,11 @@ def test_block_solves_with_off_diagonal_pivots():
     swap = np.array([[0.0, 1.0], [1.0, 0.0]])
     blocks = [swap * rng.uniform(1, 2)] * 10 + [np.eye(3) * rng.uniform(1, 2, 3)[:, None]]
     dense = scipy.linalg.block_diag(*blocks)
-    factorization = fast_eigensolver._Factorization(sp.csc_matrix(dense))
-    rhs = rng.standard_normal((dense.shape[0], 5))
-    assert np.abs(dense @ factorization.solve(rhs, None) - rhs).max() < 1e-12
+    order = rng.permutation(dense.shape[0])
+    for factorization in (fast_eigensolver._Factorization(sp.csc_matrix(dense)),
+                          fast_eigensolver._Factorization(sp.csc_matrix(dense), order)):
+        rhs = rng.standard_normal((dense.shape[0], 5))
+        assert np.abs(dense @ factorization.solve(rhs, None) - rhs).max() < 1e-12
 
 
 def test_error_bounds_are_kato_temple_where_eigenvalues_are_apart():

@@ -52,6 +52,11 @@ import scipy.sparse.linalg as spla
 
 from .jobs import CancelFn, ProgressFn, check_cancel, no_progress
 
+try:  # optional: a better fill-reducing ordering than SuperLU's own
+    import pymetis
+except ImportError:  # pragma: no cover - exercised only without pymetis
+    pymetis = None
+
 try:
     from threadpoolctl import ThreadpoolController
 except ImportError:  # pragma: no cover - threadpoolctl is a dependency
@@ -312,20 +317,48 @@ def _serial_blas():
     return _controller.limit(limits=1, user_api="blas")
 
 
-def _superlu(matrix: sp.csc_matrix):
-    # Symmetric mode: one fill-reducing ordering of A + Aᵀ for rows and columns and the
-    # diagonal always taken as pivot (threshold 0), i.e. A = P L D Lᵀ Pᵀ with U = D Lᵀ.
-    # Where a zero pivot forces an off-diagonal one, perm_r differs from perm_c.
+def fill_reducing_order(matrix: sp.spmatrix) -> Optional[np.ndarray]:
+    """A nested-dissection ordering (METIS) of the graph of a symmetric sparse matrix.
+
+    Returns ``order`` with ``matrix[order][:, order]`` the matrix to factorize, or None
+    without pymetis (SuperLU then orders by minimum degree). On a mesh Laplacian it leaves a
+    quarter less fill than SuperLU's minimum degree of AᵀA (measured at 50k vertices:
+    2.2 against 2.9 million nonzeros in L), so the factorization is about twice as fast and
+    every solve faster; one ordering serves every shift.
+    """
+    if pymetis is None or matrix.shape[0] < 2:
+        return None
+    graph = sp.csr_matrix(matrix, copy=True)
+    graph.setdiag(0)
+    graph.eliminate_zeros()
+    if graph.nnz == 0:
+        return None
+    order, _ = pymetis.nested_dissection(
+        pymetis.CSRAdjacency(graph.indptr.astype(np.int32), graph.indices.astype(np.int32)),
+        options=pymetis.Options(seed=0))
+    return np.asarray(order, dtype=np.int64)
+
+
+def _superlu(matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
+    # Symmetric mode: one fill-reducing ordering for rows and columns and the diagonal always
+    # taken as pivot (threshold 0), i.e. A = P L D Lᵀ Pᵀ with U = D Lᵀ. Where a zero pivot
+    # forces an off-diagonal one, perm_r differs from perm_c. With `order`, SuperLU factorizes
+    # matrix[order][:, order] as it stands.
+    if order is not None:
+        return spla.splu(sp.csc_matrix(matrix[order][:, order]), permc_spec="NATURAL",
+                         diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     return spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                      options={"SymmetricMode": True})
 
 
 class _Factorization:
-    """``(L − σM)⁻¹`` applied to blocks, from SuperLU's factors."""
+    """``(L − σM)⁻¹`` applied to blocks, from SuperLU's factors (of ``matrix[order][:, order]``
+    with an ``order``)."""
 
-    def __init__(self, matrix: sp.csc_matrix):
-        lu = _superlu(matrix)
+    def __init__(self, matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
+        lu = _superlu(matrix, order)
         self.n = matrix.shape[0]
+        self._order = order
         self._supernodes = None
         self._lu = lu
         if HAVE_NUMBA:
@@ -345,10 +378,18 @@ class _Factorization:
                                                  lower.data)
                 u_blocks, _ = _supernode_fill(starts, offsets, row_offsets, ptr,
                                               upper.indices.astype(np.int64), upper.data)
+                row_perm = np.asarray(lu.perm_r, dtype=np.int64)
+                col_perm = np.asarray(lu.perm_c, dtype=np.int64)
+                if order is not None:
+                    # the kernel reads row i of the right-hand side into row_perm[i] and
+                    # writes row i of the solution from col_perm[i]: compose with `order`
+                    inverse = np.empty_like(order)
+                    inverse[order] = np.arange(order.size)
+                    row_perm, col_perm = row_perm[inverse], col_perm[inverse]
                 self._supernodes = (starts, offsets, row_offsets, rows, l_blocks, u_blocks,
                                     np.ascontiguousarray(lu.U.diagonal()),
-                                    np.ascontiguousarray(lu.perm_r, dtype=np.int64),
-                                    np.ascontiguousarray(lu.perm_c, dtype=np.int64))
+                                    np.ascontiguousarray(row_perm),
+                                    np.ascontiguousarray(col_perm))
                 self._lu = None  # SuperLU's own copy of the factors is freed
 
     def solve(self, rhs: np.ndarray, cancel: Optional[CancelFn]) -> np.ndarray:
@@ -365,13 +406,17 @@ class _Factorization:
                 with _serial_blas():
                     _supernodal_solve_kernel(*self._supernodes, part, result, 16, 4)
                 out[:, start:stop] = result
+            elif self._order is not None:
+                out[self._order, start:stop] = self._lu.solve(
+                    np.ascontiguousarray(rhs[self._order, start:stop]))
             else:
                 out[:, start:stop] = self._lu.solve(rhs[:, start:stop])
         return out
 
 
 def count_below(stiffness: sp.spmatrix, mass: np.ndarray, shift: float,
-                rng: Optional[np.random.Generator] = None) -> int:
+                rng: Optional[np.random.Generator] = None,
+                order: Optional[np.ndarray] = None) -> int:
     """Number of eigenvalues of ``L φ = λ M φ`` below ``shift`` (Sylvester's law of inertia).
 
     Counts the negative pivots of a symmetric (diagonal-pivot) factorization of ``L − σM``.
@@ -383,7 +428,9 @@ def count_below(stiffness: sp.spmatrix, mass: np.ndarray, shift: float,
         backward error on a random system is too large to trust the signs.
     """
     matrix = (stiffness - shift * sp.diags(mass)).tocsc()
-    lu = _superlu(matrix)
+    if order is not None:  # a congruence too: same inertia
+        matrix = sp.csc_matrix(matrix[order][:, order])
+    lu = _superlu(matrix, None if order is None else np.arange(matrix.shape[0]))
     if not np.array_equal(lu.perm_r, lu.perm_c):
         raise CertificationError(f"the factorization of L - {shift:.6g} M pivoted off the "
                                  "diagonal, so its inertia is unknown")
@@ -423,13 +470,32 @@ def _svqb(W: np.ndarray, mass: np.ndarray, with_condition: bool = False):
     return Q, R
 
 
-def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recent: int = 0):
+class _Sweeps:
+    """What the full Gram–Schmidt pass of the previous block did.
+
+    Rounding left in a block is amplified by the operator along the converged Ritz vectors,
+    the longest converged (the basis's first columns) the most. The full passes therefore
+    alternate: a block whose pass removed something is followed by one whose pass finds only
+    rounding (measured at 50k vertices, k = 300: at most 4e-13 of the column, against 1e-9 in
+    the block after it, every second block from the 20th on). After a pass that removed
+    something, the next block is first probed against the basis's first tenth, where any
+    amplified error shows first and largest; only if the probe finds something is the rest
+    of the basis projected too.
+    """
+
+    def __init__(self):
+        self.removed_last = False
+
+
+def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recent: int = 0,
+                    sweeps: Optional[_Sweeps] = None):
     """M-orthonormalize ``W`` against ``V[:, :m]`` and within itself.
 
     The last ``recent`` columns of V are projected out first, twice: in a Krylov basis they
     hold almost all of ``W``'s component in span(V) (the block three-term recurrence), so
     one full pass usually suffices after that; a column that still loses more than half of
-    its norm in a full pass gets another ("twice is enough").
+    its norm in a full pass gets another ("twice is enough"). With ``sweeps``, a block that
+    follows a full pass that removed something is only probed (see :class:`_Sweeps`).
 
     Returns ``Q`` (n, r), ``C`` (m, b), ``R`` (r, b) with ``W ≈ V C + Q R``. Columns that lose
     all but 1e-10 of their norm lie in span(V) to working precision and are dropped.
@@ -451,22 +517,35 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
                 W = W - local @ step
                 C[m - recent:] += step
         basis = V[:, :m]
-        for _ in range(3):
+        removed_any = False
+        for sweep in range(3):
             before = norms(W)
-            step = basis.T @ (mass[:, None] * W)
+            MW = mass[:, None] * W
+            probe = max(2 * b, m // 10)
+            if sweep == 0 and sweeps is not None and sweeps.removed_last and probe < m:
+                step = basis[:, :probe].T @ MW
+                removed = np.sqrt(np.einsum("ij,ij->j", step, step))
+                if (removed <= NEGLIGIBLE * before).all():
+                    break
+                step = np.vstack([step, basis[:, probe:].T @ MW])
+            else:
+                step = basis.T @ MW
+            del MW
             removed = np.sqrt(np.einsum("ij,ij->j", step, step))
             if (removed <= NEGLIGIBLE * before).all():
                 break
-            # what rounding leaves lies along the first columns (the converged Ritz
-            # directions, as Paige's theory says; measured: rows up to 0.29·m at 50k), so the
-            # update stops after the last coefficient above 1e-14 of the column: a third of
-            # the product
+            removed_any = True
+            # what rounding leaves lies mostly along the first columns (the longest
+            # converged Ritz directions, as Paige's theory says), so the update stops after
+            # the last coefficient above 1e-14 of the column
             significant = np.flatnonzero((np.abs(step) > 1e-14 * before[None, :]).any(axis=1))
             reach = int(significant[-1]) + 1 if significant.size else 0
             W = W - basis[:, :reach] @ step[:reach]
             C[:reach] += step[:reach]
             if (norms(W) > 0.5 * before).all():
                 break
+        if sweeps is not None:
+            sweeps.removed_last = removed_any
     after = norms(W)
     alive = after > 1e-10 * np.maximum(first, np.finfo(float).tiny)
     with _serial_blas():
@@ -596,6 +675,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     if not (mass > 0).all():
         raise ValueError("the mass must be positive on every unknown")
     rng = np.random.default_rng(seed)
+    sweeps = _Sweeps()
 
     # σ₀ below 0 by about the first non-zero eigenvalue of a sphere of the same area (Weyl:
     # λ_j ≈ 4πj / area). A σ₀ much closer to 0 would blow the zero modes up by 1/|σ₀| in
@@ -617,8 +697,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
 
     check_cancel(cancel)
     progress(0.0, "factorizing L - σM")
+    order = _cancellable(lambda: fill_reducing_order(stiffness), cancel)
     factorization = _cancellable(
-        lambda: _Factorization((stiffness - shift * sp.diags(mass)).tocsc()), cancel)
+        lambda: _Factorization((stiffness - shift * sp.diags(mass)).tocsc(), order), cancel)
 
     V = np.empty((n, max_basis), order="F")
     T = np.zeros((max_basis, max_basis))
@@ -637,7 +718,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         block = V[:, m - last:m]
         W = factorization.solve(mass[:, None] * block, cancel)
         solves += last
-        Q, C, R = _orthonormalize(V, m, W, mass, recent=2 * b)
+        Q, C, R = _orthonormalize(V, m, W, mass, recent=2 * b, sweeps=sweeps)
         T[:m, m - last:m] = C
         room = max_basis - m
         if Q.shape[1] < b and room > Q.shape[1]:
@@ -674,7 +755,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                 wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
             if edge is not None:
                 result = _certify(stiffness, mass, V, m, Y, ritz, k, edge, tolerance, rng,
-                                  cancel, solves)
+                                  cancel, solves, order)
                 if isinstance(result, str):
                     failures.append(result)
                     # the estimate was optimistic: ask it for more and keep building
@@ -739,7 +820,7 @@ def _gap_above(ritz: np.ndarray, k: int, converged: int) -> Optional[int]:
     return None
 
 
-def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves):
+def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves, order):
     """Explicit residuals, orthonormality and the inertia count for the lowest ``j`` pairs.
 
     Returns ``(evals, evecs, Certificate)`` or a string saying what failed.
@@ -748,7 +829,7 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
     # the count first, from the Ritz values: its factorization then never coexists with X
     # (at 150k vertices that peak was 3 GiB)
     count_shift = 0.5 * (ritz[j - 1] + ritz[j])
-    below = _cancellable(lambda: count_below(stiffness, mass, count_shift, rng), cancel)
+    below = _cancellable(lambda: count_below(stiffness, mass, count_shift, rng, order), cancel)
     if below != j:
         what = "missing" if below > j else "spurious"
         return (f"inertia counts {below} eigenvalues below {count_shift:.6g}, {j} were "
