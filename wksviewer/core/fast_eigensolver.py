@@ -393,9 +393,10 @@ class _Factorization:
                 self._lu = None  # SuperLU's own copy of the factors is freed
 
     def solve(self, rhs: np.ndarray, cancel: Optional[CancelFn]) -> np.ndarray:
-        """``(n, b)`` solutions; cancel is checked between groups of at most 32 vectors."""
+        """``(n, b)`` solutions, Fortran-ordered (see _subtract_product); cancel is checked
+        between groups of at most 32 vectors."""
         rhs = np.ascontiguousarray(rhs, dtype=np.float64)
-        out = np.empty_like(rhs)
+        out = np.empty(rhs.shape, order="F")
         b = rhs.shape[1]
         for start in range(0, b, 32):
             check_cancel(cancel)
@@ -463,7 +464,8 @@ def _svqb(W: np.ndarray, mass: np.ndarray, with_condition: bool = False):
     s, U = np.linalg.eigh(gram * scale[:, None] * scale[None, :])
     keep = s > 1e-12 * max(s.max(), np.finfo(float).tiny)
     s, U = s[keep], U[:, keep]
-    Q = W @ (scale[:, None] * U / np.sqrt(s)[None, :])
+    Q = np.empty((W.shape[0], s.size), order="F")  # see _subtract_product
+    np.matmul(W, scale[:, None] * U / np.sqrt(s)[None, :], out=Q)
     R = (np.sqrt(s)[:, None] * U.T) * norms[None, :]
     if with_condition:
         return Q, R, float(s.min() / s.max()) if s.size else 1.0
@@ -487,6 +489,19 @@ class _Sweeps:
         self.removed_last = False
 
 
+def _subtract_product(W: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``W − A B`` with the product written in Fortran order.
+
+    numpy's OpenBLAS writes a tall n × b product a third faster in Fortran order than in
+    numpy's default C order (measured at 50k × 800 × 16: 49 against 71 ms). SciPy's dgemm
+    would do it in place, but it is another OpenBLAS whose threads then contend with numpy's.
+    """
+    product = np.empty(W.shape, order="F")
+    np.matmul(A, B, out=product)
+    W -= product
+    return W
+
+
 def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recent: int = 0,
                     sweeps: Optional[_Sweeps] = None):
     """M-orthonormalize ``W`` against ``V[:, :m]`` and within itself.
@@ -498,7 +513,8 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
     follows a full pass that removed something is only probed (see :class:`_Sweeps`).
 
     Returns ``Q`` (n, r), ``C`` (m, b), ``R`` (r, b) with ``W ≈ V C + Q R``. Columns that lose
-    all but 1e-10 of their norm lie in span(V) to working precision and are dropped.
+    all but 1e-10 of their norm lie in span(V) to working precision and are dropped. A
+    Fortran-ordered float ``W`` is overwritten.
     """
     b = W.shape[1]
     C = np.zeros((m, b))
@@ -506,6 +522,7 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
     def norms(A):
         return np.sqrt(np.einsum("ij,ij,i->j", A, A, mass))
 
+    W = np.asfortranarray(W, dtype=np.float64)  # see _subtract_product
     first = norms(W)
     if m:
         recent = min(recent, m)
@@ -514,7 +531,7 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
             local = V[:, m - recent:m]
             for _ in range(2):
                 step = local.T @ (mass[:, None] * W)
-                W = W - local @ step
+                W = _subtract_product(W, local, step)
                 C[m - recent:] += step
         basis = V[:, :m]
         removed_any = False
@@ -540,7 +557,7 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
             # the last coefficient above 1e-14 of the column
             significant = np.flatnonzero((np.abs(step) > 1e-14 * before[None, :]).any(axis=1))
             reach = int(significant[-1]) + 1 if significant.size else 0
-            W = W - basis[:, :reach] @ step[:reach]
+            W = _subtract_product(W, basis[:, :reach], step[:reach])
             C[:reach] += step[:reach]
             if (norms(W) > 0.5 * before).all():
                 break
@@ -836,10 +853,10 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
                 f"computed ({what})")
     # the products below take seconds at 150k vertices: in column chunks, so that a cancel
     # is honoured within about a tenth of that
-    X = np.empty((V.shape[0], j))
+    X = np.empty((V.shape[0], j), order="F")  # see _subtract_product
     for start in range(0, j, 64):
         check_cancel(cancel)
-        X[:, start:start + 64] = V[:, :m] @ Y[:, start:min(j, start + 64)]
+        np.matmul(V[:, :m], Y[:, start:min(j, start + 64)], out=X[:, start:start + 64])
     check_cancel(cancel)
     rho, eta = _residuals(stiffness, mass, X)
     check_cancel(cancel)
@@ -851,15 +868,16 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
     if not worst <= RESIDUAL_LIMIT:
         return f"residual {worst:.1e} above {RESIDUAL_LIMIT:.0e}"
     order = np.argsort(rho, kind="stable")
-    rho, X, eta = rho[order], X[:, order], eta[order]
-    MX = mass[:, None] * X
+    if not (order == np.arange(j)).all():  # (usually they are in order: no copy of X)
+        rho, X, eta = rho[order], X[:, order], eta[order]
     orthogonality = 0.0
     for start in range(0, j, 64):
         check_cancel(cancel)
-        gram = X.T @ MX[:, start:start + 64]
-        gram[start:start + 64] -= np.eye(gram.shape[1])
+        stop = min(j, start + 64)
+        # XᵀMX is symmetric: its columns down to the diagonal block suffice
+        gram = X[:, :stop].T @ (mass[:, None] * X[:, start:stop])
+        gram[start:stop] -= np.eye(stop - start)
         orthogonality = max(orthogonality, float(np.abs(gram).max()))
-    del MX
     if not orthogonality <= ORTHOGONALITY:
         return f"eigenvectors not M-orthonormal ({orthogonality:.1e})"
     # every eigenvalue matched to a Ritz value lies within this of it (Kahan's theorem)
