@@ -25,10 +25,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+import wksviewer  # noqa: E402,F401  before numpy: OpenBLAS's thread timeout, as in the app
+
+import numpy as np  # noqa: E402
 
 SIZES = {"5k": 5_000, "20k": 20_000, "50k": 50_000, "150k": 150_000}
 SHAPES = ("closed", "boundary", "components")

@@ -248,6 +248,27 @@ def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift, or
     assert np.abs(ours - theirs).max() < 1e-10 * np.abs(theirs).max()
 
 
+@pytest.mark.parametrize("components", [1, 3])
+def test_block_solves_on_two_cores_equal_superlu(monkeypatch, components):
+    # the factor split into two independent subtrees and the top separator (small factors
+    # are solved in one thread unless told otherwise)
+    monkeypatch.setattr(fast_eigensolver, "PARALLEL_SOLVE_MIN", 0)
+    stiffness, mass = operators(*sphere(3))
+    stiffness = sp.block_diag([stiffness] * components, format="csc")
+    mass = np.tile(mass, components)
+    matrix = (stiffness + 0.5 * sp.diags(mass)).tocsc()
+    factorization = fast_eigensolver._Factorization(
+        matrix, fast_eigensolver.fill_reducing_order(stiffness))
+    if components == 1:  # (several components may interleave in the postorder: no split)
+        assert factorization._split is not None
+        middle, top = factorization._split
+        assert 0 < middle < top < factorization._supernodes[0].size
+    rhs = np.random.default_rng(3).standard_normal((matrix.shape[0], 21))
+    ours = factorization.solve(rhs, None)
+    theirs = spla.spsolve(matrix, rhs)
+    assert np.abs(ours - theirs).max() < 1e-10 * np.abs(theirs).max()
+
+
 def test_block_solves_with_off_diagonal_pivots():
     # zeros on the diagonal force SuperLU off it (perm_r ≠ perm_c): the solves stay right
     rng = np.random.default_rng(2)

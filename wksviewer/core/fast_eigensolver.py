@@ -39,6 +39,7 @@ Whatever cannot be certified raises :class:`CertificationError`;
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import math
 import threading
@@ -204,94 +205,98 @@ try:  # numba is a dependency; without it SciPy's slower SuperLU.solve is used
 
 
     @numba.njit(cache=True, nogil=True)
-    def _supernodal_solve_kernel(starts, offsets, row_offsets, rows, lower, upper, u_diag,
-                               row_perm, col_perm, rhs, out, tile, wide):
-        # The factor as dense supernode blocks: for a supernode of width at least `wide`, the
-        # update of the rows below it (forward) and of its own rows from those (backward) is a
-        # matrix product in BLAS, one random access per row and supernode instead of one per
-        # nonzero. Measured at 50k vertices: 2.7 ms per vector against 4.1 for the column
-        # kernel (most of the factor's nonzeros lie in supernodes about 100 columns wide).
-        n, b = rhs.shape
-        count = starts.shape[0] - 1
-        tiles = (b + tile - 1) // tile
-        for t in range(tiles):
-            c0t = t * tile
-            w_t = min(b, c0t + tile) - c0t
-            y = np.empty((n, w_t))
-            for i in range(n):
-                r = row_perm[i]
-                for q in range(w_t):
-                    y[r, q] = rhs[i, c0t + q]
-            acc = np.empty(w_t)
-            for s in range(count):
-                c0 = starts[s]
-                w = starts[s + 1] - c0
-                off = offsets[s]
-                r0 = row_offsets[s]
-                r = row_offsets[s + 1] - r0
-                for jj in range(w):
-                    for ii in range(jj + 1, w):
-                        v = lower[off + ii * w + jj]
-                        for q in range(w_t):
-                            y[c0 + ii, q] -= v * y[c0 + jj, q]
-                if w >= wide and r > 0:
-                    block = lower[off + w * w:off + (w + r) * w].reshape((r, w))
-                    update = np.dot(block, y[c0:c0 + w])
-                    for p in range(r):
-                        row = rows[r0 + p]
-                        for q in range(w_t):
+    def _forward_kernel(starts, offsets, row_offsets, rows, lower, y, first, stop, split,
+                        spill, wide):
+        # L y = y in place over supernodes first … stop − 1. Updates of rows at or after
+        # `split` are added to spill[row − split] instead (to be subtracted from y later), so
+        # that two independent subtrees can be eliminated at once. The factor is held as
+        # dense supernode blocks: for a supernode of width at least `wide` the update of the
+        # rows below it is a matrix product in BLAS, one random access per row and supernode
+        # instead of one per nonzero.
+        b = y.shape[1]
+        acc = np.empty(b)
+        for s in range(first, stop):
+            c0 = starts[s]
+            w = starts[s + 1] - c0
+            off = offsets[s]
+            r0 = row_offsets[s]
+            r = row_offsets[s + 1] - r0
+            for jj in range(w):
+                for ii in range(jj + 1, w):
+                    v = lower[off + ii * w + jj]
+                    for q in range(b):
+                        y[c0 + ii, q] -= v * y[c0 + jj, q]
+            if w >= wide and r > 0:
+                block = lower[off + w * w:off + (w + r) * w].reshape((r, w))
+                update = np.dot(block, y[c0:c0 + w])
+                for p in range(r):
+                    row = rows[r0 + p]
+                    if row >= split:
+                        for q in range(b):
+                            spill[row - split, q] += update[p, q]
+                    else:
+                        for q in range(b):
                             y[row, q] -= update[p, q]
-                else:
-                    for p in range(r):
-                        base = off + (w + p) * w
-                        for q in range(w_t):
-                            acc[q] = 0.0
-                        for jj in range(w):
-                            v = lower[base + jj]
-                            for q in range(w_t):
-                                acc[q] += v * y[c0 + jj, q]
-                        row = rows[r0 + p]
-                        for q in range(w_t):
-                            y[row, q] -= acc[q]
-            for s in range(count - 1, -1, -1):
-                c0 = starts[s]
-                w = starts[s + 1] - c0
-                off = offsets[s]
-                r0 = row_offsets[s]
-                r = row_offsets[s + 1] - r0
-                if w >= wide and r > 0:
-                    gathered = np.empty((r, w_t))
-                    for p in range(r):
-                        row = rows[r0 + p]
-                        for q in range(w_t):
-                            gathered[p, q] = y[row, q]
-                    block = upper[off + w * w:off + (w + r) * w].reshape((r, w))
-                    update = np.dot(block.T, gathered)
+            else:
+                for p in range(r):
+                    base = off + (w + p) * w
+                    for q in range(b):
+                        acc[q] = 0.0
                     for jj in range(w):
-                        for q in range(w_t):
-                            y[c0 + jj, q] -= update[jj, q]
-                else:
-                    for p in range(r):
-                        base = off + (w + p) * w
-                        row = rows[r0 + p]
-                        for q in range(w_t):
-                            acc[q] = y[row, q]
-                        for jj in range(w):
-                            v = upper[base + jj]
-                            for q in range(w_t):
-                                y[c0 + jj, q] -= v * acc[q]
-                for jj in range(w - 1, -1, -1):
-                    inverse = 1.0 / u_diag[c0 + jj]
-                    for q in range(w_t):
-                        y[c0 + jj, q] *= inverse
-                    for ii in range(jj):
-                        v = upper[off + jj * w + ii]
-                        for q in range(w_t):
-                            y[c0 + ii, q] -= v * y[c0 + jj, q]
-            for i in range(n):
-                r = col_perm[i]
-                for q in range(w_t):
-                    out[i, c0t + q] = y[r, q]
+                        v = lower[base + jj]
+                        for q in range(b):
+                            acc[q] += v * y[c0 + jj, q]
+                    row = rows[r0 + p]
+                    if row >= split:
+                        for q in range(b):
+                            spill[row - split, q] += acc[q]
+                    else:
+                        for q in range(b):
+                            y[row, q] -= acc[q]
+
+
+    @numba.njit(cache=True, nogil=True)
+    def _backward_kernel(starts, offsets, row_offsets, rows, upper, u_diag, y, first, stop,
+                         wide):
+        # U y = y in place over supernodes stop − 1 … first; reads only rows of later
+        # supernodes (their ancestors), so independent subtrees may run at once
+        b = y.shape[1]
+        acc = np.empty(b)
+        for s in range(stop - 1, first - 1, -1):
+            c0 = starts[s]
+            w = starts[s + 1] - c0
+            off = offsets[s]
+            r0 = row_offsets[s]
+            r = row_offsets[s + 1] - r0
+            if w >= wide and r > 0:
+                gathered = np.empty((r, b))
+                for p in range(r):
+                    row = rows[r0 + p]
+                    for q in range(b):
+                        gathered[p, q] = y[row, q]
+                block = upper[off + w * w:off + (w + r) * w].reshape((r, w))
+                update = np.dot(block.T, gathered)
+                for jj in range(w):
+                    for q in range(b):
+                        y[c0 + jj, q] -= update[jj, q]
+            else:
+                for p in range(r):
+                    base = off + (w + p) * w
+                    row = rows[r0 + p]
+                    for q in range(b):
+                        acc[q] = y[row, q]
+                    for jj in range(w):
+                        v = upper[base + jj]
+                        for q in range(b):
+                            y[c0 + jj, q] -= v * acc[q]
+            for jj in range(w - 1, -1, -1):
+                inverse = 1.0 / u_diag[c0 + jj]
+                for q in range(b):
+                    y[c0 + jj, q] *= inverse
+                for ii in range(jj):
+                    v = upper[off + jj * w + ii]
+                    for q in range(b):
+                        y[c0 + ii, q] -= v * y[c0 + jj, q]
 
     HAVE_NUMBA = True
 except Exception:  # pragma: no cover - exercised only without numba
@@ -390,29 +395,119 @@ class _Factorization:
                                     np.ascontiguousarray(lu.U.diagonal()),
                                     np.ascontiguousarray(row_perm),
                                     np.ascontiguousarray(col_perm))
+                self._split = _independent_halves(starts, offsets, row_offsets, rows)
                 self._lu = None  # SuperLU's own copy of the factors is freed
 
     def solve(self, rhs: np.ndarray, cancel: Optional[CancelFn]) -> np.ndarray:
         """``(n, b)`` solutions, Fortran-ordered (see _subtract_product); cancel is checked
-        between groups of at most 32 vectors."""
+        between groups of at most 16 vectors."""
         rhs = np.ascontiguousarray(rhs, dtype=np.float64)
         out = np.empty(rhs.shape, order="F")
         b = rhs.shape[1]
-        for start in range(0, b, 32):
+        for start in range(0, b, 16):
             check_cancel(cancel)
-            stop = min(b, start + 32)
+            stop = min(b, start + 16)
             if self._supernodes is not None:
-                part = np.ascontiguousarray(rhs[:, start:stop])
-                result = np.empty_like(part)
-                with _serial_blas():
-                    _supernodal_solve_kernel(*self._supernodes, part, result, 16, 4)
-                out[:, start:stop] = result
+                out[:, start:stop] = self._supernodal_solve(rhs[:, start:stop])
             elif self._order is not None:
                 out[self._order, start:stop] = self._lu.solve(
                     np.ascontiguousarray(rhs[self._order, start:stop]))
             else:
                 out[:, start:stop] = self._lu.solve(rhs[:, start:stop])
         return out
+
+    def _supernodal_solve(self, rhs: np.ndarray) -> np.ndarray:
+        starts, offsets, row_offsets, rows, lower, upper, diagonal, row_perm, col_perm = \
+            self._supernodes
+        n, b = rhs.shape
+        count = starts.size - 1
+        y = np.empty((n, b))
+        y[row_perm] = rhs
+        structure = (starts, offsets, row_offsets, rows)
+        with _serial_blas():
+            if self._split is None:
+                _forward_kernel(*structure, lower, y, 0, count, n, np.empty((0, b)), 4)
+                _backward_kernel(*structure, upper, diagonal, y, 0, count, 4)
+            else:
+                # two independent subtrees at once (one per core), then their common
+                # ancestors, the top separator, alone; backwards in the opposite order
+                middle, top = self._split
+                row = starts[top]
+                spills = [np.zeros((n - row, b)), np.zeros((n - row, b))]
+                _in_parallel(
+                    lambda: _forward_kernel(*structure, lower, y, 0, middle, row, spills[0], 4),
+                    lambda: _forward_kernel(*structure, lower, y, middle, top, row, spills[1],
+                                            4))
+                y[row:] -= spills[0]
+                y[row:] -= spills[1]
+                _forward_kernel(*structure, lower, y, top, count, n, np.empty((0, b)), 4)
+                _backward_kernel(*structure, upper, diagonal, y, top, count, 4)
+                _in_parallel(
+                    lambda: _backward_kernel(*structure, upper, diagonal, y, 0, middle, 4),
+                    lambda: _backward_kernel(*structure, upper, diagonal, y, middle, top, 4))
+        return y[col_perm]
+
+
+#: Factors with fewer block entries are solved in one thread (two cost more than they gain).
+PARALLEL_SOLVE_MIN = 200_000
+
+_helper = None
+
+
+def _in_parallel(first, second):
+    """Run ``first()`` in a helper thread and ``second()`` here (both release the GIL)."""
+    global _helper
+    if _helper is None:
+        _helper = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wksviewer-solve")
+    future = _helper.submit(first)
+    try:
+        second()
+    finally:
+        error = future.exception()
+    if error is not None:
+        raise error
+
+
+def _independent_halves(starts, offsets, row_offsets, rows) -> Optional[tuple]:
+    """Where the factor's supernodes split into two independent halves and their ancestors.
+
+    SuperLU orders the columns in a postorder of the elimination tree, so every subtree is a
+    run of consecutive supernodes. Below the root's chain (the top separator of a nested
+    dissection, ``top … count − 1``) lie independent subtrees, one after the other; they are
+    cut at ``middle`` into two runs of about equal size. Nothing in one run updates the other;
+    both update the top. Returns ``(middle, top)``, or None when the factor is small or does
+    not split evenly.
+    """
+    count = starts.size - 1
+    sizes = np.diff(offsets)
+    if count < 3 or sizes.sum() < PARALLEL_SOLVE_MIN:
+        return None
+    column_owner = np.repeat(np.arange(count), np.diff(starts))
+    below = np.diff(row_offsets) > 0
+    parent = np.full(count, -1, dtype=np.int64)
+    parent[below] = column_owner[rows[row_offsets[:-1][below]]]
+    children = np.bincount(parent[parent >= 0], minlength=count)
+    top = count - 1
+    while top > 0 and children[top] == 1 and parent[top - 1] == top:
+        top -= 1
+    roots = np.flatnonzero((parent[:top] >= top) | (parent[:top] < 0))
+    if roots.size < 2:
+        return None
+    first = np.arange(count)
+    for s in range(top):  # parents come after their children
+        if parent[s] >= 0 and first[s] < first[parent[s]]:
+            first[parent[s]] = first[s]
+    # the subtrees must tile 0 … top − 1 (a postorder); otherwise no split is trusted
+    if first[roots[0]] != 0 or roots[-1] != top - 1 or \
+            not np.array_equal(first[roots[1:]], roots[:-1] + 1):
+        return None
+    weight = np.cumsum(sizes)
+    ends = roots + 1
+    middle = int(ends[np.argmin(np.abs(weight[roots] - 0.5 * weight[top - 1]))])
+    halves = weight[middle - 1], weight[top - 1] - weight[middle - 1]
+    if middle >= top or min(halves) < 0.2 * weight[-1]:
+        return None
+    return middle, top
 
 
 def count_below(stiffness: sp.spmatrix, mass: np.ndarray, shift: float,
@@ -733,7 +828,8 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     while True:
         check_cancel(cancel)
         block = V[:, m - last:m]
-        W = factorization.solve(mass[:, None] * block, cancel)
+        # C-ordered: the solve kernel reads a row at a time
+        W = factorization.solve(np.multiply(mass[:, None], block, order="C"), cancel)
         solves += last
         Q, C, R = _orthonormalize(V, m, W, mass, recent=2 * b, sweeps=sweeps)
         T[:m, m - last:m] = C
