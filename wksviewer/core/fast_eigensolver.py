@@ -4,14 +4,16 @@ Block shift-invert Krylov with full M-orthogonalization in level-3 BLAS, Rayleig
 projected operator, and a certificate at the end:
 
 1. One sparse factorization of ``L − σ₀M`` (σ₀ slightly negative, so it is positive definite)
-   with SuperLU. Its triangular factors, cut into supernodes (runs of columns with one
-   structure, dense blocks), are applied to whole blocks of vectors by a numba kernel that
-   hands the wide supernodes to BLAS (SciPy's own ``SuperLU.solve`` is several times slower
-   per right-hand side).
+   with SuperLU, in a nested-dissection order (METIS, when pymetis is installed). Its
+   triangular factors, cut into supernodes (runs of columns with one structure, dense
+   blocks), are applied to whole blocks of vectors by numba kernels that hand the wide
+   supernodes to BLAS (SciPy's own ``SuperLU.solve`` is several times slower per right-hand
+   side); the two independent halves below the top separator are solved on two cores at once.
 2. The block Krylov basis ``V`` of ``OP = (L − σ₀M)⁻¹M`` grows block by block; every new block
    is M-orthogonalized against the two blocks before it twice, then against all of ``V``
    (classical Gram–Schmidt; a pass that finds only rounding is not applied, one that removes
-   more than half of a column is repeated), and then within itself (SVQB, Stathopoulos & Wu
+   more than half of a column is repeated, and the block after one that removed something is
+   first only probed, see :class:`_Sweeps`), and then within itself (SVQB, Stathopoulos & Wu
    2002). This replaces ARPACK's level-2 re-orthogonalization of a 2k+1-vector basis by
    matrix–matrix products.
 3. The Gram–Schmidt coefficients are ``T = Vᵀ M OP V``; its largest eigenvalues θ give Ritz
