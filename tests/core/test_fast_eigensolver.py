@@ -248,6 +248,28 @@ def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift, or
     assert np.abs(ours - theirs).max() < 1e-10 * np.abs(theirs).max()
 
 
+def test_large_graphs_are_ordered_in_a_child_process_that_cancel_stops(monkeypatch):
+    # METIS holds the GIL: with a cancel, large graphs go to a child Python (here all)
+    stiffness, _ = operators(*sphere(3))
+    here = fast_eigensolver.fill_reducing_order(stiffness)
+    monkeypatch.setattr(fast_eigensolver, "ORDER_IN_CHILD_MIN", 0)
+    started = []
+    popen = fast_eigensolver.subprocess.Popen
+
+    def spy(*args, **kwargs):
+        started.append(popen(*args, **kwargs))
+        return started[-1]
+
+    monkeypatch.setattr(fast_eigensolver.subprocess, "Popen", spy)
+    there = fast_eigensolver.fill_reducing_order(stiffness, cancel=lambda: False)
+    assert len(started) == 1 and started[0].returncode == 0
+    assert np.array_equal(np.sort(there), np.arange(stiffness.shape[0]))
+    assert np.array_equal(there, here)  # seeded: the same order
+    with pytest.raises(Cancelled):
+        fast_eigensolver.fill_reducing_order(stiffness, cancel=lambda: True)
+    assert started[1].returncode is not None  # the child did not outlive the cancel
+
+
 @pytest.mark.parametrize("components", [1, 3])
 def test_block_solves_on_two_cores_equal_superlu(monkeypatch, components):
     # the factor split into two independent subtrees and the top separator (small factors

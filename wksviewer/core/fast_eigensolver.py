@@ -44,6 +44,10 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import threading
 from dataclasses import dataclass
 from typing import Optional
@@ -324,14 +328,32 @@ def _serial_blas():
     return _controller.limit(limits=1, user_api="blas")
 
 
-def fill_reducing_order(matrix: sp.spmatrix) -> Optional[np.ndarray]:
+#: Graphs with at least this many vertices are ordered in a child process when a cancel is
+#: asked for: METIS holds the GIL (about 1 s at 150k vertices), so in this process no cancel
+#: could be seen meanwhile. Starting the child costs about 0.2 s.
+ORDER_IN_CHILD_MIN = 80_000
+
+_ORDER_CHILD = """
+import sys
+import numpy as np
+import pymetis
+graph = np.load(sys.argv[1])
+order, _ = pymetis.nested_dissection(
+    pymetis.CSRAdjacency(graph["indptr"], graph["indices"]), options=pymetis.Options(seed=0))
+np.save(sys.argv[2], np.asarray(order, dtype=np.int64))
+"""
+
+
+def fill_reducing_order(matrix: sp.spmatrix, cancel: Optional[CancelFn] = None
+                        ) -> Optional[np.ndarray]:
     """A nested-dissection ordering (METIS) of the graph of a symmetric sparse matrix.
 
     Returns ``order`` with ``matrix[order][:, order]`` the matrix to factorize, or None
     without pymetis (SuperLU then orders by minimum degree). On a mesh Laplacian it leaves a
     quarter less fill than SuperLU's minimum degree of AᵀA (measured at 50k vertices:
     2.2 against 2.9 million nonzeros in L), so the factorization is about twice as fast and
-    every solve faster; one ordering serves every shift.
+    every solve faster; one ordering serves every shift. With ``cancel``, large graphs are
+    ordered in a child process that a cancel stops (see ORDER_IN_CHILD_MIN).
     """
     if pymetis is None or matrix.shape[0] < 2:
         return None
@@ -340,10 +362,45 @@ def fill_reducing_order(matrix: sp.spmatrix) -> Optional[np.ndarray]:
     graph.eliminate_zeros()
     if graph.nnz == 0:
         return None
-    order, _ = pymetis.nested_dissection(
-        pymetis.CSRAdjacency(graph.indptr.astype(np.int32), graph.indices.astype(np.int32)),
-        options=pymetis.Options(seed=0))
+    indptr, indices = graph.indptr.astype(np.int32), graph.indices.astype(np.int32)
+    if cancel is not None and matrix.shape[0] >= ORDER_IN_CHILD_MIN:
+        order = _order_in_child(indptr, indices, cancel)
+        if order is not None:
+            return order
+    order, _ = pymetis.nested_dissection(pymetis.CSRAdjacency(indptr, indices),
+                                         options=pymetis.Options(seed=0))
     return np.asarray(order, dtype=np.int64)
+
+
+def _order_in_child(indptr, indices, cancel: CancelFn) -> Optional[np.ndarray]:
+    """METIS in a child Python, polled for ``cancel`` (killed on it); None if the child
+    cannot run or fails, so that the caller orders in this process instead."""
+    with tempfile.TemporaryDirectory(prefix="wksviewer-order-") as folder:
+        graph, result = os.path.join(folder, "graph.npz"), os.path.join(folder, "order.npy")
+        np.savez(graph, indptr=indptr, indices=indices)
+        try:
+            child = subprocess.Popen([sys.executable, "-c", _ORDER_CHILD, graph, result],
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+        except OSError:
+            return None
+        try:
+            while child.poll() is None:
+                check_cancel(cancel)
+                try:
+                    child.wait(timeout=0.05)
+                except subprocess.TimeoutExpired:
+                    pass
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        if child.returncode != 0 or not os.path.exists(result):
+            return None
+        order = np.load(result)
+    if order.shape != (indptr.size - 1,):
+        return None
+    return order
 
 
 def _superlu(matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
@@ -674,7 +731,7 @@ def _orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, rece
     return Q, C, R
 
 
-def _residuals(stiffness, mass, X, chunk=64):
+def _residuals(stiffness, mass, X, chunk=64, cancel: Optional[CancelFn] = None):
     """Rayleigh quotients and residual norms of the columns of X, a chunk at a time.
 
     Returns
@@ -685,6 +742,7 @@ def _residuals(stiffness, mass, X, chunk=64):
     j = X.shape[1]
     rho, eta = np.empty(j), np.empty(j)
     for start in range(0, j, chunk):
+        check_cancel(cancel)  # (1.3 s in all at 150k vertices, k = 300)
         block = X[:, start:start + chunk]
         LX = stiffness @ block
         MX = mass[:, None] * block
@@ -811,7 +869,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
 
     check_cancel(cancel)
     progress(0.0, "factorizing L - σM")
-    order = _cancellable(lambda: fill_reducing_order(stiffness), cancel)
+    order = _cancellable(lambda: fill_reducing_order(stiffness, cancel), cancel)
     factorization = _cancellable(
         lambda: _Factorization((stiffness - shift * sp.diags(mass)).tocsc(), order), cancel)
 
@@ -956,7 +1014,7 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
         check_cancel(cancel)
         np.matmul(V[:, :m], Y[:, start:min(j, start + 64)], out=X[:, start:start + 64])
     check_cancel(cancel)
-    rho, eta = _residuals(stiffness, mass, X)
+    rho, eta = _residuals(stiffness, mass, X, cancel=cancel)
     check_cancel(cancel)
     # zero modes (one per component) reach only an absolute accuracy of about eps·λ_max;
     # measured against 1e-3 of the top eigenvalue they still sit far below any zero test
