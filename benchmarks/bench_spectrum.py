@@ -116,9 +116,9 @@ def worker(shape, n_vertices, k, solver, out):
     rss_before = _peak_mib() * 1024.0
     start = time.perf_counter()
     if solver == "fast":
-        # with a cancel callback, as the app and the command line call it (large meshes are
-        # then ordered in a child process, which a cancel can stop)
-        evals, evecs = fast_lowest(stiffness, mass, k, cancel=lambda: False)
+        # without a cancel callback, as the app's solver process and the command line call
+        # it (the app cancels by ending that process)
+        evals, evecs = fast_lowest(stiffness, mass, k)
         certificate = fast_eigensolver.last_certificate
         extra = {"basis": certificate.basis_size, "solves": certificate.solves,
                  "count": f"{certificate.count_below}/{certificate.returned_below}"}
