@@ -583,16 +583,18 @@ def count_below(stiffness: sp.spmatrix, mass: np.ndarray, shift: float,
         backward error on a random system is too large to trust the signs.
     """
     matrix = (stiffness - shift * sp.diags(mass)).tocsc()
-    if order is not None:  # a congruence too: same inertia
-        matrix = sp.csc_matrix(matrix[order][:, order])
-    lu = _superlu(matrix, None if order is None else np.arange(matrix.shape[0]))
+    lu = _superlu(matrix, order)  # with an order, of a congruent matrix: the same inertia
     if not np.array_equal(lu.perm_r, lu.perm_c):
         raise CertificationError(f"the factorization of L - {shift:.6g} M pivoted off the "
                                  "diagonal, so its inertia is unknown")
     rng = rng or np.random.default_rng(0)
     x = rng.standard_normal(matrix.shape[0])
     b = matrix @ x
-    y = lu.solve(b)
+    if order is None:
+        y = lu.solve(b)
+    else:
+        y = np.empty_like(b)
+        y[order] = lu.solve(b[order])
     scale = abs(matrix).sum(axis=1).max() * np.abs(y).max() + np.abs(b).max()
     error = np.abs(matrix @ y - b).max() / scale
     if not error <= BACKWARD_ERROR:
