@@ -996,7 +996,8 @@ def _gap_above(ritz: np.ndarray, k: int, converged: int) -> Optional[int]:
 
 
 def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves, order):
-    """Explicit residuals, orthonormality and the inertia count for the lowest ``j`` pairs.
+    """Explicit residuals, orthonormality and the inertia count for the lowest ``j`` pairs
+    (``order``: the fill-reducing order of the factorizations, or None).
 
     Returns ``(evals, evecs, Certificate)`` or a string saying what failed.
     """
@@ -1025,9 +1026,9 @@ def _certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solve
     worst = float(relative.max())
     if not worst <= RESIDUAL_LIMIT:
         return f"residual {worst:.1e} above {RESIDUAL_LIMIT:.0e}"
-    order = np.argsort(rho, kind="stable")
-    if not (order == np.arange(j)).all():  # (usually they are in order: no copy of X)
-        rho, X, eta = rho[order], X[:, order], eta[order]
+    ascending = np.argsort(rho, kind="stable")
+    if not (ascending == np.arange(j)).all():  # (usually they are in order: no copy of X)
+        rho, X, eta = rho[ascending], X[:, ascending], eta[ascending]
     orthogonality = 0.0
     for start in range(0, j, 64):
         check_cancel(cancel)
