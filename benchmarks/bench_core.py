@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from shapes import bumpy_torus  # noqa: E402
+# this checkout's package, not whichever one is installed
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from wksviewer.core import compute_descriptors, compute_spectrum, wks_distance  # noqa: E402
 from wksviewer.core import distance as distance_module  # noqa: E402
 from wksviewer.core.laplacian import build_operators  # noqa: E402
+from wksviewer.core.shapes import bumpy_torus  # noqa: E402
 
 
 def timed(function, repeat=1):

@@ -42,12 +42,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from wksviewer.core import compute_spectrum, load_mesh  # noqa: E402
-from wksviewer.core.evaluate import (NOISE_LEVEL, Correspondence, compare_paired,  # noqa: E402
-                                     evaluate_pair, parse_references)
+from wksviewer.core import DESCRIPTOR_KINDS, compute_spectrum, load_mesh  # noqa: E402
+from wksviewer.core.correspondence import Correspondence  # noqa: E402
+from wksviewer.core.evaluation import (NOISE_LEVEL, compare_paired, evaluate_pair,  # noqa: E402
+                                       parse_references)
 
 PAPER_WKS_AT_1 = 0.87
-KINDS = ("wks", "hks", "shks")
 NAMES = {"wks": "WKS", "hks": "HKS", "shks": "sHKS"}
 PERCENTS = (0.5, 1.0, 2.0)
 RIVALS = ("hks", "shks")
@@ -139,7 +139,8 @@ def main(argv=None) -> int:
         shapes[pair] = shape
         for refs in settings:
             start = time.perf_counter()
-            evaluation = evaluate_pair(mesh_a, mesh_b, spectrum_a, spectrum_b, truth, KINDS, refs,
+            evaluation = evaluate_pair(mesh_a, mesh_b, spectrum_a, spectrum_b, truth,
+                                       DESCRIPTOR_KINDS, refs,
                                        geodesic=geodesic, n_energies=args.energies,
                                        variance=args.variance, fps_space="union",
                                        margin=args.margin)
@@ -153,7 +154,7 @@ def main(argv=None) -> int:
             for label in (("own", "union") if refs.startswith("fps") else ("random",)):
                 found = results[(pair, label)]
                 cells = []
-                for kind in KINDS:
+                for kind in DESCRIPTOR_KINDS:
                     r = found[kind]
                     cells.append(f"{NAMES[kind]} " + "/".join(f"{100 * r.hit_rate(p):.0f}"
                                                               for p in PERCENTS) +
@@ -186,7 +187,7 @@ def main(argv=None) -> int:
     for shape in list(dict.fromkeys(shapes.values())) + ["all"]:
         chosen = [p for p in pair_names if shape == "all" or shapes[p] == shape]
         for label in labels:
-            for kind in KINDS:
+            for kind in DESCRIPTOR_KINDS:
                 rs = [results[(p, label)][kind] for p in chosen]
                 cells = []
                 for value in [lambda r, p=p: r.hit_rate(p) for p in PERCENTS] + \

@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh  # noqa: E402
-from wksviewer.core.perturb import KINDS, PerturbError, perturb  # noqa: E402
+from wksviewer.core.perturb import PERTURBATIONS, PerturbError, perturb  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data"
 PAIRS = {
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
     parser.add_argument("--k", type=int, default=300, help="eigenpairs (default 300, the paper's)")
     parser.add_argument("--refs", type=int, default=300, help="reference points (default 300)")
     parser.add_argument("--strengths", type=int, nargs="+", default=[1, 3, 5])
-    parser.add_argument("--kinds", nargs="+", default=[k for k, v in KINDS.items() if v.function])
+    parser.add_argument("--kinds", nargs="+", default=[k for k, v in PERTURBATIONS.items() if v.function])
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
 

@@ -106,8 +106,8 @@ def _peak_mib():
 
 def worker(shape, n_vertices, k, solver, out):
     """One timed solve in this process; writes evals/evecs to ``out`` and prints JSON."""
-    from wksviewer.core import fast_eigensolver
-    from wksviewer.core.eigensolvers import eigsh_lowest, fast_lowest
+    from wksviewer.core.eigen import eigsh_lowest, fast_lowest
+    from wksviewer.core.eigen import fast as fast_eigensolver
 
     stiffness, mass = operators(shape, n_vertices)
     if solver == "fast":  # load the cached numba kernel outside the timed region

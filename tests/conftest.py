@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-DATA = ROOT.parent / "shared" / "data"
+# beside the checkout; a worktree one level further down (…/wt/NAME) finds the same folder
+DATA = next((folder / "shared" / "data" for folder in (ROOT.parent, ROOT.parent.parent)
+             if (folder / "shared" / "data").is_dir()), ROOT.parent / "shared" / "data")
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -3,9 +3,6 @@ colored by agreement with the ground truth, with a hit-rate readout."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -17,12 +14,11 @@ from wksviewer.app.match_panel import (GOOD_ERROR, compute_matching,  # noqa: E4
                                        truth_from_session)
 from wksviewer.app.state import Parameters, Session  # noqa: E402
 from wksviewer.core import compute_descriptors, compute_spectrum, mesh_from_arrays  # noqa: E402
-from wksviewer.core.perturb import write_mesh  # noqa: E402
+from wksviewer.core.meshio import write_mesh  # noqa: E402
+from wksviewer.core.shapes import bumpy_ellipsoid  # noqa: E402
 
 from .conftest import display_point, settle, wait_ready  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
-from shapes import bumpy_ellipsoid  # noqa: E402
 
 K = 40
 

@@ -3,7 +3,6 @@ true correspondent, its rank and the hit rate — checked against the core and p
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,12 +14,13 @@ from qtpy.QtCore import Qt  # noqa: E402
 
 from wksviewer.app.state import Parameters, Session  # noqa: E402
 from wksviewer.core import load_mesh  # noqa: E402
-from wksviewer.core.perturb import correspondents, perturb, write_mesh  # noqa: E402
+from wksviewer.core.correspondence import correspondents  # noqa: E402
+from wksviewer.core.meshio import write_mesh  # noqa: E402
+from wksviewer.core.perturb import perturb  # noqa: E402
+from wksviewer.core.shapes import bent_tube  # noqa: E402
 
 from .conftest import settle, visible_vertex, wait_ready  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
-from test_perturb import bent_tube  # noqa: E402
 
 pytestmark = pytest.mark.gui
 

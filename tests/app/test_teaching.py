@@ -13,6 +13,7 @@ pytest.importorskip("pytestqt")
 
 from wksviewer.core import compute_descriptors, compute_spectrum  # noqa: E402
 from wksviewer.core import demo  # noqa: E402
+from wksviewer.core import shapes as shapes_module  # noqa: E402
 from wksviewer.core.teaching import log_normal_filters  # noqa: E402
 
 pytestmark = pytest.mark.gui
@@ -22,7 +23,7 @@ K = 30
 
 @pytest.fixture(scope="module")
 def shapes():
-    meshes = [demo.sphere(2), demo.ellipsoid(subdivisions=2)]
+    meshes = [shapes_module.sphere(2), shapes_module.ellipsoid(subdivisions=2)]
     spectra = [compute_spectrum(m, K, cache=False) for m in meshes]
     return meshes, spectra
 

@@ -7,7 +7,8 @@ import pytest
 
 from wksviewer.core import compute_spectrum, load_mesh
 from wksviewer.core import demo
-from wksviewer.core.laplacian import mesh_topology
+from wksviewer.core import shapes
+from wksviewer.core.mesh import mesh_topology
 
 
 @pytest.fixture(scope="module")
@@ -156,9 +157,9 @@ def test_skinning_weights_are_a_partition_of_unity():
 
 # ---------------------------------------------------------------------------- teaching shapes
 
-@pytest.mark.parametrize("name", sorted(demo.EXAMPLES))
+@pytest.mark.parametrize("name", sorted(shapes.EXAMPLES))
 def test_teaching_shapes_are_closed_manifolds(name):
-    mesh = demo.EXAMPLES[name]()
+    mesh = shapes.EXAMPLES[name]()
     assert 2000 <= mesh.n_vertices <= 5000
     topology = mesh_topology(mesh)
     assert (topology.n_components, topology.boundary_edges, topology.nonmanifold_edges) == (1, 0, 0)
@@ -170,16 +171,16 @@ def test_teaching_shapes_are_closed_manifolds(name):
 
 
 def test_torus_area_is_analytic():
-    mesh = demo.torus(major=1.0, minor=0.4)
+    mesh = shapes.torus(major=1.0, minor=0.4)
     assert mesh.area() == pytest.approx(4 * np.pi ** 2 * 1.0 * 0.4, rel=0.01)
 
 
 def test_sphere_has_repeated_eigenvalues_and_ellipsoid_splits_them():
     """At unit area the sphere's eigenvalues are 4π·l(l+1) with multiplicity 2l+1."""
-    sphere = compute_spectrum(demo.sphere(), 15, cache=False)
+    sphere = compute_spectrum(shapes.sphere(), 15, cache=False)
     np.testing.assert_allclose(sphere.evals[:3], 4 * np.pi * 2, rtol=0.01)
     np.testing.assert_allclose(sphere.evals[3:8], 4 * np.pi * 6, rtol=0.02)
     np.testing.assert_allclose(sphere.evals[8:15], 4 * np.pi * 12, rtol=0.03)
-    ellipsoid = compute_spectrum(demo.ellipsoid(), 3, cache=False)
+    ellipsoid = compute_spectrum(shapes.ellipsoid(), 3, cache=False)
     spread = (ellipsoid.evals[2] - ellipsoid.evals[0]) / ellipsoid.evals[0]
     assert spread > 0.2  # the triple eigenvalue of the sphere is split

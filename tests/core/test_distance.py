@@ -8,7 +8,7 @@ import pytest
 from wksviewer.core import best_matches, compute_descriptors, compute_spectrum, l2_distance, wks_distance
 from wksviewer.core import distance as distance_module
 
-from .shapes import bumpy_ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid
 
 
 def test_wks_distance_by_hand():

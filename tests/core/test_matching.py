@@ -10,7 +10,7 @@ from wksviewer.core.distance import feature_distance
 from wksviewer.core.geodesic import GeodesicSolver, edge_graph, geodesic_distances
 from wksviewer.core.matching import dense_map, farthest_point_features, greedy_matching
 
-from .shapes import bumpy_ellipsoid, icosphere
+from wksviewer.core.shapes import bumpy_ellipsoid, icosphere
 
 
 @pytest.fixture(scope="module")

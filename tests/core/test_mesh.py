@@ -9,7 +9,7 @@ import trimesh
 from wksviewer.core import MeshError, load_mesh, mesh_from_arrays
 from wksviewer.core.laplacian import build_operators
 
-from .shapes import bumpy_ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid
 
 
 def write(path, text):

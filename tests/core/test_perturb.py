@@ -12,46 +12,17 @@ from scipy.sparse.csgraph import dijkstra
 
 from wksviewer.cli import main
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh, mesh_from_arrays
-from wksviewer.core.laplacian import mesh_topology
+from wksviewer.core.correspondence import (GroundTruthError, correspondents, ground_truth_path,
+                                           read_ground_truth, write_ground_truth)
+from wksviewer.core.mesh import euler_characteristic, mean_edge_length, mesh_topology, vertex_normals
+from wksviewer.core.meshio import write_mesh
 from wksviewer.core.perturb import (
-    BRIDGE_COUNT, HOLE_COUNT, KINDS, LOCAL_SCALE, MICRO_FRACTION, NOISE_SIGMA, SAMPLING_KEEP,
-    SHOT_FRACTION, GroundTruthError, PerturbError, correspondents, euler_characteristic,
-    ground_truth_path, holes, local_scale, mean_edge_length, micro_holes, noise, perturb,
-    read_ground_truth, sampling, scale, shot_noise, topology, vertex_normals, write_ground_truth,
-    write_mesh)
+    BRIDGE_COUNT, HOLE_COUNT, LOCAL_SCALE, MICRO_FRACTION, NOISE_SIGMA, PERTURBATIONS,
+    SAMPLING_KEEP, SHOT_FRACTION, PerturbError, holes, local_scale, micro_holes, noise, perturb,
+    sampling, scale, shot_noise, topology)
+from wksviewer.core.shapes import bent_tube
 
-GENERATED = [name for name, kind in KINDS.items() if kind.function is not None]
-
-
-def bent_tube(n_along: int = 100, n_around: int = 50, gap: float = 0.12) -> "Mesh":
-    """A closed genus-0 tube bent into a C whose blunt ends face each other across ``gap``:
-    close in space, about 2π apart on the surface (an articulated shape in miniature)."""
-    radius, tube = 1.0, 0.3
-    u = np.linspace(0.0, 1.0, n_along)
-    theta = u * (2 * np.pi - gap / radius)
-    profile = tube * np.clip(1 - np.abs(2 * u - 1) ** 12, 0, None) ** 0.5
-    phi = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
-    centre = np.stack([np.cos(theta), np.sin(theta), np.zeros_like(theta)], 1) * radius
-    radial = np.stack([np.cos(theta), np.sin(theta), np.zeros_like(theta)], 1)
-    up = np.array([0.0, 0.0, 1.0])
-    rings = centre[1:-1, None] + profile[1:-1, None, None] * (
-        np.cos(phi)[None, :, None] * radial[1:-1, None] + np.sin(phi)[None, :, None] * up)
-    vertices = np.concatenate([centre[:1], rings.reshape(-1, 3), centre[-1:]])
-    rows = n_along - 2
-    last = len(vertices) - 1
-
-    def index(i, j):
-        return 1 + i * n_around + (j % n_around)
-
-    faces = []
-    for j in range(n_around):
-        faces.append((0, index(0, j), index(0, j + 1)))
-        faces.append((last, index(rows - 1, j + 1), index(rows - 1, j)))
-    for i in range(rows - 1):
-        for j in range(n_around):
-            a, b, c, d = index(i, j), index(i, j + 1), index(i + 1, j), index(i + 1, j + 1)
-            faces += [(a, d, b), (a, c, d)]
-    return mesh_from_arrays(vertices, np.array(faces), name="bent tube")
+GENERATED = [name for name, kind in PERTURBATIONS.items() if kind.function is not None]
 
 
 @pytest.fixture(scope="module")
@@ -78,9 +49,9 @@ def test_the_test_shape_is_closed_outward_and_genus_zero(tube):
 # ---------------------------------------------------------------------------- registry, arguments
 
 def test_registry_names_every_shrec_class_and_isometry_is_not_generated(tube):
-    assert set(KINDS) == {"noise", "shotnoise", "holes", "microholes", "topology", "sampling",
+    assert set(PERTURBATIONS) == {"noise", "shotnoise", "holes", "microholes", "topology", "sampling",
                           "scale", "localscale", "isometry"}
-    assert KINDS["isometry"].function is None
+    assert PERTURBATIONS["isometry"].function is None
     with pytest.raises(ValueError, match="another pose"):
         perturb(tube, "isometry", 3)
     with pytest.raises(ValueError, match="unknown perturbation"):
@@ -406,7 +377,7 @@ def test_cli_writes_the_mesh_and_its_map(tube, tmp_path, capsys):
 def test_cli_lists_kinds_and_says_isometry_is_another_pose(tube, tmp_path, capsys):
     assert main(["perturb", "--kind", "list"]) == 0
     listing = capsys.readouterr().out
-    for name in KINDS:
+    for name in PERTURBATIONS:
         assert f"  {name} " in listing
     assert "another pose" in listing
     source = tmp_path / "tube.ply"

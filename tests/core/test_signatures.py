@@ -8,7 +8,7 @@ import pytest
 from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, hks, time_grid, wks
 from wksviewer.core.signatures import TimeGrid, wks_filters
 
-from .shapes import bumpy_ellipsoid, rotation
+from wksviewer.core.shapes import bumpy_ellipsoid
 
 
 @pytest.fixture(scope="module")
@@ -19,6 +19,12 @@ def mesh():
 @pytest.fixture(scope="module")
 def spectrum(mesh):
     return compute_spectrum(mesh, 60, cache=False)
+
+
+def rotation(seed: int = 1) -> np.ndarray:
+    """A random proper rotation (3, 3)."""
+    q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
 
 
 def test_grid_follows_the_papers_rule(spectrum):
@@ -89,7 +95,7 @@ def test_scaled_hks_divides_by_the_whole_heat_trace_of_two_components():
     from wksviewer.core import mesh_from_arrays
     from wksviewer.core.laplacian import build_operators
 
-    from .shapes import icosphere
+    from wksviewer.core.shapes import icosphere
 
     parts = [icosphere(1, radius=r) for r in (1.0, 0.5)]
     vertices = np.concatenate([parts[0].vertices, parts[1].vertices + [3.0, 0, 0]])

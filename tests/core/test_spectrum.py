@@ -8,9 +8,9 @@ import trimesh
 
 from wksviewer.core import Cancelled, compute_spectrum, mesh_from_arrays
 from wksviewer.core.laplacian import build_operators, cotan_laplacian, lumped_mass
-from wksviewer.core.spectrum import cache_dir
+from wksviewer.core.cache import cache_dir
 
-from .shapes import bumpy_ellipsoid, icosphere
+from wksviewer.core.shapes import bumpy_ellipsoid, icosphere
 
 
 @pytest.fixture(scope="module")

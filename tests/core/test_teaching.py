@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wksviewer.core import compute_spectrum, energy_grid, time_grid
-from wksviewer.core.demo import sphere
+from wksviewer.core.shapes import sphere
 from wksviewer.core.signatures import hks_filters, wks_filters
 from wksviewer.core.teaching import (band_samples, eigenvalue_cluster, heat_filters,
                                      log_eigenvalue_ratio, log_normal_filters)

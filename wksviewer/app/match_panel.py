@@ -8,7 +8,7 @@ correspondence file, or the vertex order of two meshes with equal vertex counts)
 colored by the geodesic distance, at unit area, between the matched vertex and the true one:
 green within 0.05, orange within 0.15, red beyond. Without it the lines are one color. The
 readout also gives the pair's hit rate: the share of random reference vertices of A whose true
-correspondent is among the best 1 % of B's vertices (:func:`~wksviewer.core.evaluate.match_ranks`).
+correspondent is among the best 1 % of B's vertices (:func:`~wksviewer.core.evaluation.match_ranks`).
 
 :func:`compute_matching` is the work and has no Qt in it; :class:`CorrespondenceLines` draws the
 lines in the scene's 2D overlay, re-projected before every render so they follow the cameras.
@@ -24,9 +24,10 @@ import numpy as np
 from qtpy.QtWidgets import (QCheckBox, QDockWidget, QFormLayout, QLabel, QPushButton, QSpinBox,
                             QVBoxLayout, QWidget)
 
-from ..core.evaluate import Correspondence, hit_rate_at, match_ranks
+from ..core.correspondence import Correspondence
+from ..core.evaluation import hit_rate_at, match_ranks
 from ..core.geodesic import GeodesicSolver
-from ..core.jobs import check_cancel, sub_progress
+from ..core.progress import check_cancel, sub_progress
 from ..core.matching import Matching, farthest_point_features, greedy_matching
 from .docks import register_dock
 from .workers import ThreadJob

@@ -5,7 +5,7 @@ The dock runs :func:`wksviewer.core.perturb.perturb` on A in the background (pro
 Cancel in the status bar), puts the result into slot B, and keeps its ground-truth map. With
 the map it shows, for the current pick, the true correspondent on the other mesh and its rank,
 and for the whole pair the hit rate within the best 1 % over random reference vertices
-(:func:`wksviewer.core.evaluate.match_ranks`, on the session's descriptors and band). ◀ and ▶
+(:func:`wksviewer.core.evaluation.match_ranks`, on the session's descriptors and band). ◀ and ▶
 step the strength and make B again; *Compare 1–5* makes all five in turn; every measured hit
 rate is kept in the table, so the strengths can be compared side by side.
 
@@ -27,8 +27,8 @@ from qtpy.QtWidgets import (QComboBox, QDockWidget, QFileDialog, QFormLayout, QH
                             QTableWidget,
                             QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
-from ..core.perturb import (KINDS, STRENGTHS, Perturbation, ground_truth_path, perturb,
-                            read_ground_truth)
+from ..core.correspondence import ground_truth_path, read_ground_truth
+from ..core.perturb import PERTURBATIONS, STRENGTHS, Perturbation, perturb
 from .docks import register_dock
 from .state import SLOT_NAMES
 from .workers import ThreadJob
@@ -47,7 +47,7 @@ HIT_RATE_DELAY_MS = 400
 #: The ``kind`` of a perturbed B read from files (``wksviewer perturb`` output).
 FROM_FILE = "file"
 
-GENERATED = [name for name, kind in KINDS.items() if kind.function is not None]
+GENERATED = [name for name, kind in PERTURBATIONS.items() if kind.function is not None]
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class HitRate:
 
 def top_count(n_vertices: int, percent: float = HIT_PERCENT) -> int:
     """How many best matches count as a hit: max(1, round(percent · n / 100)), the
-    convention of :func:`wksviewer.core.evaluate.hit_rate_at`."""
+    convention of :func:`wksviewer.core.evaluation.hit_rate_at`."""
     return max(1, int(round(percent * n_vertices / 100.0)))
 
 
@@ -169,8 +169,9 @@ class PerturbLab:
 def measure_hit_rate(inputs: dict, count: int = REFERENCE_COUNT, seed: int = 0,
                      progress=None, cancel=None) -> HitRate:
     """The hit rate within the best :data:`HIT_PERCENT` of ``count`` random source vertices
-    that have a correspondent (core's :mod:`~wksviewer.core.evaluate` does the ranking)."""
-    from ..core.evaluate import Correspondence, hit_rate_at, match_ranks
+    that have a correspondent (core's :mod:`~wksviewer.core.evaluation` does the ranking)."""
+    from ..core.correspondence import Correspondence
+    from ..core.evaluation import hit_rate_at, match_ranks
 
     truth = Correspondence(inputs["truth"], inputs["n_source"])
     candidates = np.flatnonzero(truth.has_target & (inputs["source_mass"] > 0))
@@ -207,7 +208,7 @@ class PerturbDock(QDockWidget):
         form = QFormLayout()
         self.kind_box = QComboBox(body)
         for name in GENERATED:
-            kind = KINDS[name]
+            kind = PERTURBATIONS[name]
             self.kind_box.addItem(kind.title, name)
             self.kind_box.setItemData(self.kind_box.count() - 1,
                                       f"{kind.meaning}\nstrengths 1–5: {kind.levels}",
@@ -317,13 +318,13 @@ class PerturbDock(QDockWidget):
         def work(progress, cancel):
             return perturb(source, kind, level, seed, progress=progress, cancel=cancel)
 
-        job = ThreadJob(f"{KINDS[kind].title} {level}", work, parent=self)
+        job = ThreadJob(f"{PERTURBATIONS[kind].title} {level}", work, parent=self)
         job.succeeded.connect(lambda result, source=source: self._on_perturbed(source, result))
         job.failed.connect(self._on_failed)
         job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
         self.perturb_job = job
-        self.summary_label.setText(f"making {KINDS[kind].title} {level} from {source.name}…")
-        self.window_.run_job(job, f"Perturb: {KINDS[kind].title}, strength {level}")
+        self.summary_label.setText(f"making {PERTURBATIONS[kind].title} {level} from {source.name}…")
+        self.window_.run_job(job, f"Perturb: {PERTURBATIONS[kind].title}, strength {level}")
         return job
 
     def step(self, direction: int) -> None:
@@ -494,7 +495,7 @@ class PerturbDock(QDockWidget):
         else:
             r = self.lab.result
             what = (f"{r.mesh.name}, a perturbed copy" if r.kind == FROM_FILE else
-                    f"{KINDS[r.kind].title}, strength {r.strength}, seed {r.seed}")
+                    f"{PERTURBATIONS[r.kind].title}, strength {r.strength}, seed {r.seed}")
             self.summary_label.setText(
                 f"{SLOT_NAMES[slots[1]]} = {what} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
                 f"{int((r.ground_truth >= 0).sum()):,} of {r.mesh.n_vertices:,} vertices "
@@ -525,7 +526,7 @@ class PerturbDock(QDockWidget):
 
 
 def _title(kind: str) -> str:
-    return "from file" if kind == FROM_FILE else KINDS[kind].title
+    return "from file" if kind == FROM_FILE else PERTURBATIONS[kind].title
 
 
 @register_dock

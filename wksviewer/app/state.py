@@ -26,9 +26,9 @@ import numpy as np
 
 from ..core import Descriptors, Mesh, Spectrum, best_matches
 from ..core.signatures import energy_grid, hks_filters, time_grid, wks_filters
-from ..core.descriptors import KIND_NAMES, KINDS
+from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from ..core.distance import feature_distance
-from ..core.perturb import GroundTruthError, correspondents, read_ground_truth
+from ..core.correspondence import GroundTruthError, correspondents, read_ground_truth
 
 __all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "GroundTruthError",
            "load_correspondence", "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
@@ -107,8 +107,8 @@ class Parameters:
     vertex_order: bool = True
 
     def validated(self) -> "Parameters":
-        if self.kind not in KINDS:
-            raise ValueError(f"unknown descriptor {self.kind!r}; choose from {KINDS}")
+        if self.kind not in DESCRIPTOR_KINDS:
+            raise ValueError(f"unknown descriptor {self.kind!r}; choose from {DESCRIPTOR_KINDS}")
         if not 1 <= self.variance <= 50:
             raise ValueError(f"σ must be between 1 and 50 times δ, got {self.variance}")
         if self.n_matches < 1:
@@ -244,7 +244,7 @@ def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
     ------
     GroundTruthError
         Naming the file (and line) and the problem; see
-        :func:`wksviewer.core.perturb.read_ground_truth`, which does the reading.
+        :func:`wksviewer.core.correspondence.read_ground_truth`, which does the reading.
     """
     return read_ground_truth(path, n_target, n_source)
 
@@ -515,7 +515,7 @@ class Session:
 
     @property
     def kind_name(self) -> str:
-        return KIND_NAMES[self.parameters.kind]
+        return DESCRIPTOR_NAMES[self.parameters.kind]
 
     def _update_descriptors(self) -> None:
         ready = [i for i, s in enumerate(self.slots) if s.spectrum is not None]

@@ -37,7 +37,7 @@ from qtpy.QtWidgets import (QCheckBox, QComboBox, QDockWidget, QHBoxLayout, QLab
 from superqt import QLabeledSlider
 from superqt.utils import qthrottled
 
-from ..core.descriptors import KIND_NAMES
+from ..core.descriptors import DESCRIPTOR_NAMES
 from ..core.teaching import (band_samples, eigenvalue_cluster, heat_filters,
                              log_eigenvalue_ratio, log_normal_filters)
 
@@ -150,7 +150,7 @@ class SignaturePlot(_PlotWidget):
         self.marker = None
         ax.set_xlabel(_AXIS_LABELS.get(kind, "axis"))
         ax.set_ylabel(_VALUE_LABELS.get(kind, "signature"))
-        name = KIND_NAMES.get(kind, kind)
+        name = DESCRIPTOR_NAMES.get(kind, kind)
         if axis is None or not curves:
             ax.set_title(f"{name} signature (paper Fig. 4)", fontsize=10)
             ax.text(0.5, 0.5, message or "Pick a vertex to see its signature.",
@@ -804,7 +804,7 @@ class FieldsDock(_SessionDock):
             log_t = float(d.axis[j])
             self.slider_label.setText(f"Time: column {j} of {n}, log t = {log_t:.3f} "
                                       f"(t = {np.exp(log_t):.3g} area units)")
-            title = f"{KIND_NAMES[d.kind]}(x, log t = {log_t:.2f})"
+            title = f"{DESCRIPTOR_NAMES[d.kind]}(x, log t = {log_t:.2f})"
             self.note.setText(
                 "Heat left at each point after time t, starting from a unit of heat there "
                 "(Sun et al.). Small t: local; large t: every point looks alike, dominated by "
@@ -929,7 +929,7 @@ EXAMPLE_TITLES = {
 def open_example(window, key: str) -> None:
     """Open an example into the window: the demo files, or shapes made in code (A, and B for
     the pair; B is emptied for a single shape)."""
-    from ..core import demo
+    from ..core import demo, shapes
 
     if key not in EXAMPLE_TITLES:
         raise ValueError(f"unknown example {key!r}; choose from {tuple(EXAMPLE_TITLES)}")
@@ -944,9 +944,9 @@ def open_example(window, key: str) -> None:
     if key == "demo-holes":
         _open_perturbed_demo(window, "holes", 3)
         return
-    meshes = {"sphere-ellipsoid": (demo.sphere(), demo.ellipsoid()),
-              "sphere": (demo.sphere(), None), "ellipsoid": (demo.ellipsoid(), None),
-              "torus": (demo.torus(), None)}[key]
+    meshes = {"sphere-ellipsoid": (shapes.sphere(), shapes.ellipsoid()),
+              "sphere": (shapes.sphere(), None), "ellipsoid": (shapes.ellipsoid(), None),
+              "torus": (shapes.torus(), None)}[key]
     # a file still being read would land on top of the example
     for job in list(getattr(window, "jobs", [])):
         if getattr(job, "stage", "") == "load":
@@ -961,7 +961,8 @@ def _open_perturbed_demo(window, kind: str, strength: int) -> None:
     """Demo pose A as A, and B made from it by the Perturb dock (background job, with its
     ground truth, so the true correspondent and the hit rate show)."""
     from ..core import demo
-    from ..core.mesh import MeshError, load_mesh
+    from ..core.mesh import MeshError
+    from ..core.meshio import load_mesh
 
     dock = next((d for d in getattr(window, "docks", []) if d.objectName() == "perturb"), None)
     if dock is None:

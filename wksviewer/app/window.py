@@ -24,7 +24,7 @@ from pyvistaqt import QtInteractor
 from superqt import QDoubleRangeSlider, QLabeledSlider
 from superqt.utils import qthrottled
 
-from ..core.descriptors import KIND_NAMES, KINDS
+from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from .docks import DOCK_FACTORIES
 from .scene import Scene
 from .state import (COLORMAPS, SLOT_NAMES, GroundTruthError, Session, load_correspondence)
@@ -264,8 +264,8 @@ class MainWindow(QMainWindow):
         p = self.session.parameters
 
         self.kind_box = QComboBox(body)
-        for kind in KINDS:
-            self.kind_box.addItem(KIND_NAMES[kind], kind)
+        for kind in DESCRIPTOR_KINDS:
+            self.kind_box.addItem(DESCRIPTOR_NAMES[kind], kind)
         self.kind_box.setToolTip("WKS: eq. (10), distance eq. (11). HKS: eqs. (2–3), L2 distance.")
         self.kind_box.currentIndexChanged.connect(
             lambda _: self._set(kind=self.kind_box.currentData(), band=None))
@@ -448,7 +448,7 @@ class MainWindow(QMainWindow):
         s, p = self.session, self.session.parameters
         self._updating_widgets = True
         try:
-            self.kind_box.setCurrentIndex(KINDS.index(p.kind))
+            self.kind_box.setCurrentIndex(DESCRIPTOR_KINDS.index(p.kind))
             self.sigma_slider.setValue(int(round(p.variance)))
             self.sigma_slider.setEnabled(p.kind == "wks")
             self.k_slider.setValue(p.n_matches)

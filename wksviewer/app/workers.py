@@ -29,7 +29,7 @@ from typing import Callable, Optional
 from qtpy.QtCore import QObject, Qt, Signal, Slot
 
 from ..core import Cancelled, MeshError, compute_spectrum
-from ..core.eigensolvers import DENSE_LIMIT
+from ..core.eigen import DENSE_LIMIT
 
 __all__ = ["Job", "ThreadJob", "ProcessJob", "load_job", "spectrum_job", "plain_error",
            "SUBPROCESS_MIN_VERTICES"]
@@ -240,7 +240,7 @@ class _ThreadedJob(Job):
 class ThreadJob(_ThreadedJob):
     """Runs ``work(progress, cancel)`` in a Python thread.
 
-    ``work`` gets the core's progress/cancel protocol (:mod:`wksviewer.core.jobs`) and returns
+    ``work`` gets the core's progress/cancel protocol (:mod:`wksviewer.core.progress`) and returns
     the result; raising :class:`~wksviewer.core.Cancelled` ends as ``cancelled``.
     """
 

@@ -1,4 +1,4 @@
-"""The bundled demo pair and the teaching shapes, made in code.
+"""The bundled demo pair (a four-legged critter in two poses), made in code.
 
 The demo is a four-legged critter with a head, ears and a tail: features of several scales
 (body, legs, tail, ears). It is built once as an implicit surface around a skeleton (a
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .mesh import Mesh, load_mesh
+from .mesh import Mesh
+from .meshio import load_mesh
 
-__all__ = ["demo_files", "make_demo_pair", "make_rest_mesh", "sphere", "ellipsoid", "torus",
-           "EXAMPLES", "write_ply", "DEMO_NAMES"]
+__all__ = ["demo_files", "make_demo_pair", "make_rest_mesh", "write_ply", "DEMO_NAMES"]
 
 #: File names of the demo pair under ``assets/demo``.
 DEMO_NAMES = ("critter-pose-a.ply", "critter-pose-b.ply")
@@ -589,47 +589,6 @@ def write_demo(folder) -> tuple[Path, Path]:
             raise RuntimeError(f"{path}: did not read back the coordinates that were written")
         paths.append(path)
     return paths[0], paths[1]
-
-
-# ---------------------------------------------------------------------------- teaching shapes
-
-def sphere(subdivisions: int = 4, radius: float = 1.0) -> Mesh:
-    """An icosphere (2562 vertices at 4 subdivisions). The round sphere's eigenvalues are
-    l(l+1)/r² with multiplicity 2l+1: its eigenfunctions within one eigenvalue are an
-    arbitrary basis of that eigenspace."""
-    import trimesh
-
-    shape = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
-    return Mesh(np.asarray(shape.vertices), np.asarray(shape.faces), name="sphere")
-
-
-def ellipsoid(axes=(1.0, 0.7, 0.5), subdivisions: int = 4) -> Mesh:
-    """An icosphere stretched to semi-axes ``axes``: the sphere's repeated eigenvalues split."""
-    base = sphere(subdivisions)
-    return Mesh(base.vertices * np.asarray(axes, float), base.faces, name="ellipsoid")
-
-
-def torus(major: float = 1.0, minor: float = 0.4, n_major: int = 80, n_minor: int = 32) -> Mesh:
-    """A torus of revolution (n_major × n_minor vertices, 2560 by default): genus one, and a
-    shape whose inner and outer sides differ in curvature."""
-    u = 2 * np.pi * np.arange(n_major) / n_major
-    v = 2 * np.pi * np.arange(n_minor) / n_minor
-    uu, vv = np.meshgrid(u, v, indexing="ij")
-    ring = major + minor * np.cos(vv)
-    vertices = np.stack([ring * np.cos(uu), ring * np.sin(uu), minor * np.sin(vv)], -1)
-    vertices = vertices.reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(n_major), np.arange(n_minor), indexing="ij")
-    a = i * n_minor + j
-    b = ((i + 1) % n_major) * n_minor + j
-    c = ((i + 1) % n_major) * n_minor + (j + 1) % n_minor
-    d = i * n_minor + (j + 1) % n_minor
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
-                            np.stack([a, c, d], -1).reshape(-1, 3)])
-    return Mesh(vertices, faces, name="torus")
-
-
-#: Teaching shapes made in code: name -> function returning a Mesh.
-EXAMPLES = {"sphere": sphere, "ellipsoid": ellipsoid, "torus": torus}
 
 
 def main(argv=None) -> int:

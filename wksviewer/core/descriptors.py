@@ -24,10 +24,10 @@ from .signatures import (MARGIN, N_ENERGIES, VARIANCE, EnergyGrid, TimeGrid, ene
                          time_grid, wks)
 from .spectrum import Spectrum
 
-__all__ = ["Descriptors", "compute_descriptors", "KINDS", "KIND_NAMES"]
+__all__ = ["Descriptors", "compute_descriptors", "DESCRIPTOR_KINDS", "DESCRIPTOR_NAMES"]
 
-KINDS = ("wks", "hks", "shks")
-KIND_NAMES = {"wks": "WKS", "hks": "HKS", "shks": "scaled HKS"}
+DESCRIPTOR_KINDS = ("wks", "hks", "shks")
+DESCRIPTOR_NAMES = {"wks": "WKS", "hks": "HKS", "shks": "scaled HKS"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,4 +128,4 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
         grid = time_grid(*spectra, n_times=n_energies)
         values = tuple(hks(s, grid, scaled=(kind == "shks")) for s in spectra)
         return Descriptors(kind, values, grid.log_times, "l2", 1.0, grid)
-    raise ValueError(f"unknown descriptor kind {kind!r}; choose from {KINDS}")
+    raise ValueError(f"unknown descriptor kind {kind!r}; choose from {DESCRIPTOR_KINDS}")

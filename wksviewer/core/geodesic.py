@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .jobs import CancelFn, ProgressFn, check_cancel
+from .progress import CancelFn, ProgressFn, check_cancel
 from .mesh import Mesh
 
 __all__ = ["GEODESIC_METHODS", "GeodesicSolver", "geodesic_distances", "edge_graph"]

@@ -12,23 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
-from .mesh import Mesh
+from .mesh import Mesh, Topology, mesh_topology
 
-__all__ = ["Operators", "cotan_laplacian", "lumped_mass", "build_operators", "mesh_topology"]
+__all__ = ["Operators", "cotan_laplacian", "lumped_mass", "build_operators"]
 
 LAPLACIANS = ("auto", "cotan", "robust")
-
-
-@dataclass(frozen=True)
-class Topology:
-    """Counts that decide which Laplacian to use and what to tell the user."""
-
-    n_components: int
-    component: np.ndarray  # (n,) int, -1 for vertices on no face
-    boundary_edges: int
-    nonmanifold_edges: int
 
 
 @dataclass(frozen=True)
@@ -89,25 +78,6 @@ def lumped_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     v0, v1, v2 = (vertices[faces[:, c]] for c in range(3))
     areas = 0.5 * np.linalg.norm(np.cross(v1 - v0, v2 - v0), axis=1)
     return np.bincount(faces.ravel(), weights=np.repeat(areas / 3.0, 3), minlength=vertices.shape[0])
-
-
-def mesh_topology(mesh: Mesh) -> Topology:
-    """Connected components (over faces) and boundary / non-manifold edge counts."""
-    faces = mesh.faces
-    n = mesh.n_vertices
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
-    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
-    used = mesh.used_vertices
-    component = np.full(n, -1, dtype=np.int64)
-    _, component[used] = np.unique(labels[used], return_inverse=True)
-    return Topology(
-        n_components=int(component.max() + 1),
-        component=component,
-        boundary_edges=int((counts == 1).sum()),
-        nonmanifold_edges=int((counts > 2).sum()),
-    )
 
 
 def build_operators(mesh: Mesh, laplacian: str = "auto") -> Operators:

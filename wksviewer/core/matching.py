@@ -22,7 +22,7 @@ from typing import Optional
 import numpy as np
 
 from .distance import feature_distance
-from .jobs import CancelFn, ProgressFn, check_cancel
+from .progress import CancelFn, ProgressFn, check_cancel
 
 __all__ = ["farthest_point_features", "Matching", "greedy_matching", "dense_map"]
 

@@ -1,4 +1,4 @@
-"""Loading, validating and cleaning triangle meshes.
+"""The triangle mesh: an immutable :class:`Mesh`, validating arrays into one, and its topology.
 
 The one rule that matters here: vertex indices stay those of the file. Correspondences
 between poses (vertex i of one file is vertex i of the other) depend on it, so nothing here
@@ -9,19 +9,14 @@ vertices that no face uses are kept (with zero mass) and reported.
 from __future__ import annotations
 
 import hashlib
-import os
-import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
-__all__ = ["Mesh", "MeshError", "load_mesh", "mesh_from_arrays"]
-
-# Formats read by our own parser (keeps every vertex, in file order).
-_OWN_PARSERS = {".obj"}
-# Formats that store no shared vertices: vertex order is meaningless, identical ones are merged.
-_SOUP_FORMATS = {".stl"}
+__all__ = ["Mesh", "MeshError", "mesh_from_arrays", "Topology", "mesh_topology",
+           "mean_edge_length", "vertex_normals", "euler_characteristic", "unique_edges"]
 
 
 class MeshError(ValueError):
@@ -199,118 +194,64 @@ def _triangulate(faces, label: str) -> tuple[np.ndarray, int]:
     return np.asarray(triangles, dtype=np.int64).reshape(-1, 3), n_polygons
 
 
-def load_mesh(path, name: str | None = None) -> Mesh:
-    """Read a triangle mesh from a file, keeping the file's vertex order.
+@dataclass(frozen=True)
+class Topology:
+    """Counts that decide which Laplacian to use and what to tell the user."""
 
-    OBJ is read by our own parser (trimesh's reorders vertices that carry texture
-    coordinates and drops unused ones); PLY, OFF, STL, GLB and the rest through trimesh with
-    ``process=False``. STL stores each triangle with its own corners, so identical corners are
-    merged there (the format has no vertex order to keep).
-
-    Raises
-    ------
-    MeshError
-        Missing, empty or unreadable file; not a surface; bad coordinates or indices.
-    """
-    path = Path(path)
-    label = str(path)
-    name = name or path.name
-    if not path.exists():
-        raise MeshError(f"{label}: no such file")
-    if path.is_dir():
-        raise MeshError(f"{label}: is a folder, not a mesh file")
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise MeshError(f"{label}: cannot be read ({exc.strerror})") from None
-    if size == 0:
-        raise MeshError(f"{label}: the file is empty")
-    if not os.access(path, os.R_OK):
-        raise MeshError(f"{label}: cannot be read (permission denied)")
-
-    suffix = path.suffix.lower()
-    if suffix in _OWN_PARSERS:
-        vertices, faces = _read_obj(path, label)
-        return mesh_from_arrays(vertices, faces, name=name, source=label)
-    return _load_with_trimesh(path, label, name, suffix)
+    n_components: int
+    component: np.ndarray  # (n,) int, -1 for vertices on no face
+    boundary_edges: int
+    nonmanifold_edges: int
 
 
-def _read_obj(path: Path, label: str):
-    vertices = []
-    polygons = []
-    try:
-        with open(path, "r", encoding="utf-8", errors="replace") as handle:
-            for number, line in enumerate(handle, 1):
-                if line.startswith("v "):
-                    parts = line.split()
-                    if len(parts) < 4:
-                        raise MeshError(f"{label}: line {number}: a vertex needs three coordinates")
-                    vertices.append(parts[1:4])
-                elif line.startswith("f "):
-                    corners = []
-                    for token in line.split()[1:]:
-                        index = token.split("/", 1)[0]
-                        try:
-                            k = int(index)
-                        except ValueError:
-                            raise MeshError(f"{label}: line {number}: {token!r} is not a vertex "
-                                            "index") from None
-                        # OBJ counts from 1; negative indices count back from the latest vertex.
-                        corners.append(k - 1 if k > 0 else len(vertices) + k)
-                    polygons.append(corners)
-    except OSError as exc:
-        raise MeshError(f"{label}: cannot be read ({exc.strerror or exc})") from None
-    if not vertices:
-        raise MeshError(f"{label}: no vertices found (is this an OBJ file?)")
-    try:
-        vertices = np.array(vertices, dtype=np.float64)
-    except ValueError:
-        raise MeshError(f"{label}: some vertex coordinates are not numbers") from None
-    if polygons and all(len(p) == 3 for p in polygons):
-        faces = np.array(polygons, dtype=np.int64)
-    else:
-        faces = polygons
-    return vertices, faces
+def mesh_topology(mesh: Mesh) -> Topology:
+    """Connected components (over faces) and boundary / non-manifold edge counts."""
+    faces = mesh.faces
+    n = mesh.n_vertices
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
+    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    used = mesh.used_vertices
+    component = np.full(n, -1, dtype=np.int64)
+    _, component[used] = np.unique(labels[used], return_inverse=True)
+    return Topology(
+        n_components=int(component.max() + 1),
+        component=component,
+        boundary_edges=int((counts == 1).sum()),
+        nonmanifold_edges=int((counts > 2).sum()),
+    )
 
 
-def _load_with_trimesh(path: Path, label: str, name: str, suffix: str) -> Mesh:
-    import trimesh
+def mean_edge_length(mesh: Mesh) -> float:
+    """Mean length of the mesh's (unique) edges."""
+    edges = unique_edges(mesh.faces, mesh.n_vertices)
+    return float(np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]],
+                                axis=1).mean())
 
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path), process=False)
-    except MeshError:
-        raise
-    except Exception as exc:  # trimesh raises anything from IndexError to struct.error
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise MeshError(f"{label}: cannot be read as a mesh ({reason})") from None
 
-    notes = []
-    if isinstance(loaded, trimesh.Scene):
-        geometries = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
-        if not geometries:
-            kinds = sorted({type(g).__name__ for g in loaded.geometry.values()})
-            what = ", ".join(kinds) if kinds else "nothing"
-            raise MeshError(f"{label}: the scene holds no triangle mesh (found {what})")
-        if len(geometries) > 1:
-            notes.append(f"joined the scene's {len(geometries)} meshes into one")
-        vertices = np.concatenate([g.vertices for g in geometries])
-        offsets = np.cumsum([0] + [len(g.vertices) for g in geometries[:-1]])
-        faces = np.concatenate([g.faces + o for g, o in zip(geometries, offsets)])
-    elif isinstance(loaded, trimesh.Trimesh):
-        vertices, faces = np.asarray(loaded.vertices), np.asarray(loaded.faces)
-    elif isinstance(loaded, trimesh.PointCloud):
-        raise MeshError(f"{label}: is a point cloud ({len(loaded.vertices)} points, no faces), "
-                        "not a surface")
-    else:
-        raise MeshError(f"{label}: is a {type(loaded).__name__}, not a triangle mesh")
+def vertex_normals(mesh: Mesh) -> np.ndarray:
+    """Area-weighted unit vertex normals, (n, 3) float64; zero for vertices on no face."""
+    v = mesh.vertices[mesh.faces]
+    face_normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])  # length = 2 × area
+    normals = np.zeros_like(mesh.vertices)
+    for corner in range(3):
+        np.add.at(normals, mesh.faces[:, corner], face_normals)
+    length = np.linalg.norm(normals, axis=1)
+    nonzero = length > 0
+    normals[nonzero] /= length[nonzero, None]
+    return normals
 
-    if suffix in _SOUP_FORMATS and len(faces):
-        merged = trimesh.Trimesh(vertices, faces, process=False)
-        before = len(merged.vertices)
-        merged.merge_vertices()
-        vertices, faces = np.asarray(merged.vertices), np.asarray(merged.faces)
-        if len(vertices) < before:
-            notes.append(f"merged {before - len(vertices)} duplicate STL corners into shared vertices")
-    return mesh_from_arrays(vertices, faces, name=name, source=label, notes=tuple(notes))
+
+def euler_characteristic(mesh: Mesh) -> int:
+    """χ = V − E + F, counting only vertices that belong to a face."""
+    edges = unique_edges(mesh.faces, mesh.n_vertices)
+    return int(mesh.used_vertices.sum()) - int(edges.shape[0]) + mesh.n_faces
+
+
+def unique_edges(faces: np.ndarray, n: int) -> np.ndarray:
+    """(e, 2) int64 edges of ``faces`` (m, 3) over ``n`` vertices, each once, low index first,
+    sorted."""
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    keys = np.unique(edges[:, 0] * n + edges[:, 1])
+    return np.stack([keys // n, keys % n], axis=1)

@@ -1,4 +1,4 @@
-"""The Laplace–Beltrami spectrum of a mesh at unit area, and its on-disk cache.
+"""The Laplace–Beltrami spectrum of a mesh at unit area (read from and written to :mod:`.cache`).
 
 ``compute_spectrum`` builds L and M (:mod:`.laplacian`), scales the mesh to unit total area
 (M is divided by the area; the cotangent L is scale-free), solves for the lowest eigenpairs
@@ -8,30 +8,22 @@ connected components (λ ≤ 1e-8·λ_max, relative), and returns ``k`` non-zero
 
 from __future__ import annotations
 
-import hashlib
-import json
-import logging
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from .eigensolvers import solve_lowest
-from .jobs import CancelFn, ProgressFn, check_cancel, sub_progress
+from .cache import cache_dir, cache_key, read_spectrum, write_spectrum
+from .eigen import solve_lowest
 from .laplacian import build_operators
 from .mesh import Mesh
+from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
 
-__all__ = ["Spectrum", "compute_spectrum", "cache_dir", "ZERO_TOLERANCE"]
-
-log = logging.getLogger(__name__)
+__all__ = ["Spectrum", "compute_spectrum", "ZERO_TOLERANCE"]
 
 #: Eigenvalues at or below this fraction of the largest computed one count as zero.
 ZERO_TOLERANCE = 1e-8
-#: Bump when the meaning of a cached file changes.
-CACHE_FORMAT = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,23 +85,6 @@ class Spectrum:
         return "; ".join(parts)
 
 
-def cache_dir() -> Path:
-    """Where spectra are cached: ``$WKSVIEWER_CACHE_DIR`` or the user cache directory."""
-    env = os.environ.get("WKSVIEWER_CACHE_DIR")
-    if env:
-        return Path(env)
-    import platformdirs
-
-    return Path(platformdirs.user_cache_dir("wksviewer")) / "spectra"
-
-
-def _cache_key(mesh: Mesh, k: int, laplacian: str, solver: str) -> str:
-    fields = {"format": CACHE_FORMAT, "mesh": mesh.hash, "k": int(k), "laplacian": laplacian,
-              "solver": solver, "normalization": "unit-area", "zero_tolerance": ZERO_TOLERANCE}
-    text = json.dumps(fields, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
 def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solver: str = "auto",
                      cache: bool | str | Path = True, progress: Optional[ProgressFn] = None,
                      cancel: Optional[CancelFn] = None) -> Spectrum:
@@ -124,25 +99,25 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     laplacian : {"auto", "cotan", "robust"}
         See :func:`wksviewer.core.laplacian.build_operators`.
     solver : str
-        See :func:`wksviewer.core.eigensolvers.solve_lowest`.
+        See :func:`wksviewer.core.eigen.solve_lowest`.
     cache : bool or path
-        ``True`` uses :func:`cache_dir`, a path uses that folder, ``False`` disables it.
+        ``True`` uses :func:`~wksviewer.core.cache.cache_dir`, a path uses that folder, ``False`` disables it.
     progress : callable(fraction, message), optional
     cancel : callable() -> bool, optional
-        Checked often; a True makes the call raise :class:`~wksviewer.core.jobs.Cancelled`.
+        Checked often; a True makes the call raise :class:`~wksviewer.core.progress.Cancelled`.
     """
     if k < 1:
         raise ValueError(f"k must be at least 1, got {k}")
     folder = None
     if cache:
         folder = cache_dir() if cache is True else Path(cache)
-        key = _cache_key(mesh, k, laplacian, solver)
+        key = cache_key(mesh.hash, k, laplacian, solver, ZERO_TOLERANCE)
         path = folder / f"{key}.npz"
-        cached = _read_cache(path, key, mesh)
+        cached = read_spectrum(path, key, mesh.hash, mesh.n_vertices)
         if cached is not None:
             if progress:
                 progress(1.0, "spectrum read from cache")
-            return cached
+            return Spectrum(mesh_hash=mesh.hash, **cached)
 
     check_cancel(cancel)
     report = sub_progress(progress, 0.0, 1.0)
@@ -170,51 +145,5 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     spectrum = Spectrum(evals, full, full_mass, c, operators.laplacian, operators.reason,
                         solver_used, mesh.hash, area)
     if folder is not None:
-        _write_cache(path, key, spectrum)
+        write_spectrum(path, key, spectrum)
     return spectrum
-
-
-def _read_cache(path: Path, key: str, mesh: Mesh) -> Optional[Spectrum]:
-    if not path.exists():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            if str(data["key"]) != key or str(data["mesh_hash"]) != mesh.hash:
-                raise ValueError("key mismatch")
-            evals = np.array(data["evals"], np.float64)
-            evecs = np.array(data["evecs"], np.float64)
-            mass = np.array(data["mass"], np.float64)
-            meta = json.loads(str(data["meta"]))
-        n = mesh.n_vertices
-        if evecs.ndim != 2 or evecs.shape != (n, evals.shape[0]) or mass.shape != (n,):
-            raise ValueError("shapes do not fit the mesh")
-        if not (np.isfinite(evals).all() and np.isfinite(evecs).all() and np.isfinite(mass).all()):
-            raise ValueError("non-finite values")
-        if evals.shape[0] == 0 or (np.diff(evals) < 0).any() or evals[0] <= 0:
-            raise ValueError("eigenvalues not positive ascending")
-        return Spectrum(evals, evecs, mass, int(meta["n_components"]), str(meta["laplacian"]),
-                        str(meta["laplacian_reason"]), str(meta["solver"]), mesh.hash,
-                        float(meta["area"]))
-    except Exception as exc:  # a corrupt or foreign file is never trusted, only replaced
-        log.warning("ignoring unusable spectrum cache %s (%s)", path, exc)
-        return None
-
-
-def _write_cache(path: Path, key: str, spectrum: Spectrum) -> None:
-    meta = json.dumps({"n_components": spectrum.n_components, "laplacian": spectrum.laplacian,
-                       "laplacian_reason": spectrum.laplacian_reason, "solver": spectrum.solver,
-                       "area": spectrum.area})
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-        try:
-            with os.fdopen(handle, "wb") as out:
-                np.savez(out, key=np.str_(key), mesh_hash=np.str_(spectrum.mesh_hash),
-                         evals=spectrum.evals, evecs=spectrum.evecs, mass=spectrum.mass,
-                         meta=np.str_(meta))
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
-    except OSError as exc:  # a read-only or full cache folder must not break the computation
-        log.warning("could not write spectrum cache %s (%s)", path, exc)

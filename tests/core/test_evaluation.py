@@ -10,12 +10,12 @@ import pytest
 from wksviewer.cli import main
 from wksviewer.core import compute_spectrum, mesh_from_arrays
 from wksviewer.core.distance import best_matches, feature_distance
-from wksviewer.core.evaluate import (Correspondence, DescriptorEvaluation, GroundTruthError,
-                                     choose_references, compare_paired, evaluate_pair,
+from wksviewer.core.correspondence import Correspondence, GroundTruthError
+from wksviewer.core.evaluation import (DescriptorEvaluation, choose_references, compare_paired, evaluate_pair,
                                      hit_rate_at, hit_rate_curve, match_ranks, parse_references,
                                      princeton_curve, standard_error)
 
-from .shapes import bumpy_ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid
 
 
 def permuted(mesh, seed=3):
@@ -148,16 +148,15 @@ def test_bad_ground_truth_file_names_file_and_problem(tmp_path, text, message):
 
 def test_evaluation_reads_ground_truth_with_the_perturb_reader(tmp_path):
     """One reader, one error class: evaluate's are perturb's (the format ``OUT.gt.txt`` has)."""
-    from wksviewer.core import evaluate, perturb
+    from wksviewer.core import correspondence
     from wksviewer.core.mesh import MeshError
 
-    assert evaluate.GroundTruthError is perturb.GroundTruthError
     assert issubclass(GroundTruthError, MeshError) and issubclass(GroundTruthError, ValueError)
     truth = np.array([3, -1, 0, 2, 2], dtype=np.int64)
     path = tmp_path / "b.gt.txt"
-    perturb.write_ground_truth(path, truth)
+    correspondence.write_ground_truth(path, truth)
     assert np.array_equal(Correspondence.read(path, 4, 5).source_of_target,
-                          perturb.read_ground_truth(path, 5, 4))
+                          correspondence.read_ground_truth(path, 5, 4))
 
 
 def test_identity_needs_equal_counts():
@@ -384,7 +383,7 @@ def test_eval_command_rejects_bad_options(tmp_path, capsys):
 
 
 def test_parallel_kernel_agrees_with_plain_numpy(monkeypatch):
-    import wksviewer.core.evaluate as evaluate
+    import wksviewer.core.evaluation.ranks as evaluate
 
     assert evaluate.HAVE_NUMBA  # numba is a dependency: the two paths must both run here
     rng = np.random.default_rng(8)

@@ -12,11 +12,11 @@ import scipy.sparse.linalg as spla
 import trimesh
 from threadpoolctl import threadpool_limits
 
-from wksviewer.core import fast_eigensolver
-from wksviewer.core.eigensolvers import (DENSE_LIMIT, CertificationWarning, SOLVERS,
+from wksviewer.core.eigen import fast as fast_eigensolver
+from wksviewer.core.eigen import (DENSE_LIMIT, CertificationWarning, SOLVERS,
                                          eigsh_lowest, solve_lowest)
-from wksviewer.core.fast_eigensolver import CertificationError, count_below, fast_lowest
-from wksviewer.core.jobs import Cancelled
+from wksviewer.core.eigen.fast import CertificationError, count_below, fast_lowest
+from wksviewer.core.progress import Cancelled
 from wksviewer.core.laplacian import cotan_laplacian, lumped_mass
 from wksviewer.core.mesh import mesh_from_arrays
 from wksviewer.core.spectrum import compute_spectrum

@@ -16,16 +16,18 @@ import sys
 import textwrap
 from pathlib import Path
 
-__all__ = ["add_perturb", "run_perturb", "kinds_text"]
+from ._common import CommandError, TextProgress
+
+__all__ = ["register", "run", "kinds_text"]
 
 
 def kinds_text() -> str:
     """The kinds, what they do and what their five strengths mean, for ``--kind list``."""
-    from .core.perturb import KINDS
+    from ..core.perturb import PERTURBATIONS
 
     rows = []
     indent = " " * 14
-    for kind in KINDS.values():
+    for kind in PERTURBATIONS.values():
         rows.append(textwrap.fill(kind.meaning, 88, initial_indent=f"  {kind.name:<11s} ",
                                   subsequent_indent=indent))
         if kind.function is not None:
@@ -34,9 +36,9 @@ def kinds_text() -> str:
     return "\n".join(rows)
 
 
-def add_perturb(sub) -> None:
-    """Register the ``perturb`` sub-command (an entry of ``cli.COMMANDS``)."""
-    from .core.perturb import KINDS
+def register(sub) -> None:
+    """Add the ``perturb`` sub-command to ``sub`` (argparse sub-parsers)."""
+    from ..core.perturb import PERTURBATIONS
 
     p = sub.add_parser(
         "perturb", help="make a perturbed copy of a mesh (SHREC 2010 kinds) with its ground truth",
@@ -49,29 +51,28 @@ def add_perturb(sub) -> None:
             "shape (same vertex order), whose correspondence is the identity.", 88))
     p.add_argument("mesh", nargs="?", metavar="IN", help="the source mesh")
     p.add_argument("--kind", required=True, metavar="KIND",
-                   help=f"one of {', '.join(k for k in KINDS if KINDS[k].function)}; "
+                   help=f"one of {', '.join(k for k in PERTURBATIONS if PERTURBATIONS[k].function)}; "
                    "'list' prints them with their meaning")
     p.add_argument("--strength", type=int, default=3, metavar="1-5",
                    help="1 (mildest) to 5 (strongest), default 3")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("-o", "--output", metavar="OUT",
                    help="output mesh (.ply, .obj or .off); the map goes to OUT.gt.txt")
-    p.set_defaults(run=run_perturb)
+    p.set_defaults(run=run)
 
 
-def run_perturb(args) -> int:
-    from .cli import CommandError, TextProgress
-    from .core import load_mesh
-    from .core.perturb import (KINDS, MESH_FORMATS, PerturbError, ground_truth_path, perturb,
-                               write_ground_truth, write_mesh)
+def run(args) -> int:
+    from ..core.correspondence import ground_truth_path, write_ground_truth
+    from ..core.meshio import MESH_FORMATS, load_mesh, write_mesh
+    from ..core.perturb import PERTURBATIONS, PerturbError, perturb
 
     if args.kind == "list":
         print(kinds_text())
         return 0
-    if args.kind not in KINDS:
+    if args.kind not in PERTURBATIONS:
         raise CommandError(f"--kind {args.kind}: unknown; choose from "
-                           f"{', '.join(KINDS)} (or 'list')")
-    kind = KINDS[args.kind]
+                           f"{', '.join(PERTURBATIONS)} (or 'list')")
+    kind = PERTURBATIONS[args.kind]
     if kind.function is None:
         raise CommandError(f"--kind {args.kind}: {kind.meaning}")
     if args.mesh is None:

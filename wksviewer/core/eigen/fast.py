@@ -57,7 +57,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .jobs import CancelFn, ProgressFn, check_cancel, no_progress
+from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
 
 try:  # optional: a better fill-reducing ordering than SuperLU's own
     import pymetis

@@ -12,7 +12,7 @@ import trimesh
 from wksviewer.cli import main
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh
 
-from .core.shapes import bumpy_ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid
 
 
 @pytest.fixture
@@ -61,7 +61,7 @@ def test_bad_mesh_is_one_line_exit_2(tmp_path, capsys):
 
 
 def test_missing_file_exit_2_in_a_real_process(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "wksviewer.cli", "descriptors",
+    result = subprocess.run([sys.executable, "-m", "wksviewer", "descriptors",
                              str(tmp_path / "none.ply"), "-o", str(tmp_path / "o.npz")],
                             capture_output=True, text=True)
     assert result.returncode == 2
@@ -80,7 +80,7 @@ def test_a_warning_is_one_line_of_ours(pair, tmp_path, capsys, monkeypatch):
     import warnings
 
     import wksviewer.core as core
-    from wksviewer.core.eigensolvers import CertificationWarning
+    from wksviewer.core.eigen import CertificationWarning
 
     original = core.compute_spectrum
 

@@ -1,4 +1,4 @@
-"""The ``wksviewer eval`` sub-command: hit-rate curves (paper Fig. 8) and geodesic errors.
+"""``wksviewer eval``: hit-rate curves (paper Fig. 8) and geodesic errors.
 
 ::
 
@@ -11,14 +11,15 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-__all__ = ["add_eval"]
+from ._common import CommandError, TextProgress, add_spectrum_arguments, load_spectra, \
+    writable_output
+
+__all__ = ["register", "run"]
 
 
-def add_eval(sub) -> None:
-    from .cli import add_spectrum_arguments  # cli imports this module lazily
-
+def register(sub) -> None:
+    """Add the ``eval`` sub-command to ``sub`` (argparse sub-parsers)."""
     p = sub.add_parser(
         "eval", help="hit rate of WKS/HKS matches against a ground truth (paper Fig. 8)",
         description="For reference points on A, rank every vertex of B by feature distance and "
@@ -59,33 +60,20 @@ def add_eval(sub) -> None:
     p.add_argument("--csv", metavar="CSV", help="write the curves as a table "
                    "(measure, descriptor, k, x, value)")
     add_spectrum_arguments(p)
-    p.set_defaults(run=run_eval)
+    p.set_defaults(run=run)
 
 
-def _writable(path: str | None, option: str) -> Path | None:
-    from .cli import CommandError
-
-    if path is None:
-        return None
-    path = Path(path)
-    if not path.parent.exists():
-        raise CommandError(f"{path}: the folder {path.parent} does not exist ({option})")
-    return path
-
-
-def run_eval(args) -> int:
-    # cli.py imports this module to register the command, so cli is imported here, late
-    from .cli import CommandError, TextProgress, load_spectra
-    from .core.descriptors import KINDS
-    from .core.evaluate import (Correspondence, GroundTruthError, evaluate_pair, parse_references,
-                                plot_evaluation, write_csv)
-    from .core.mesh import load_mesh
+def run(args) -> int:
+    from ..core.correspondence import Correspondence, GroundTruthError
+    from ..core.descriptors import DESCRIPTOR_KINDS
+    from ..core.evaluation import evaluate_pair, parse_references, plot_evaluation, write_csv
+    from ..core.meshio import load_mesh
 
     kinds = [k.strip().lower() for k in args.descriptors.split(",") if k.strip()]
-    bad = [k for k in kinds if k not in KINDS]
+    bad = [k for k in kinds if k not in DESCRIPTOR_KINDS]
     if bad or not kinds:
         raise CommandError(f"--descriptors: unknown kind {', '.join(bad) or '(none)'}; choose "
-                           f"from {', '.join(KINDS)}")
+                           f"from {', '.join(DESCRIPTOR_KINDS)}")
     kinds = list(dict.fromkeys(kinds))
     try:
         refs = parse_references(args.refs)
@@ -100,8 +88,8 @@ def run_eval(args) -> int:
         raise CommandError(f"--margin must be at least 0, got {args.margin}")
     if not args.max_percent > 0:
         raise CommandError(f"--max-percent must be positive, got {args.max_percent}")
-    plot = _writable(args.plot, "--plot")
-    table = _writable(args.csv, "--csv")
+    plot = writable_output(args.plot, "--plot")
+    table = writable_output(args.csv, "--csv")
 
     # read the ground truth before the (slow) spectra, so a bad file fails at once
     mesh_a, mesh_b = load_mesh(args.mesh_a), load_mesh(args.mesh_b)

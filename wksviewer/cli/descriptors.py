@@ -1,0 +1,69 @@
+"""``wksviewer descriptors``: WKS or HKS descriptors of one or two meshes on one grid, as .npz.
+
+::
+
+    wksviewer descriptors A.obj [B.obj] -o out.npz [--kind wks|hks|shks] [--k 300]
+                                        [--energies 100] [--variance 7]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ._common import CommandError, add_spectrum_arguments, load_spectra
+
+__all__ = ["register", "run"]
+
+
+def register(sub) -> None:
+    """Add the ``descriptors`` sub-command to ``sub`` (argparse sub-parsers)."""
+    p = sub.add_parser("descriptors", help="compute WKS or HKS descriptors and write an .npz",
+                       description="Compute descriptors of one or two meshes on one shared grid. "
+                       "Writes A (and B): vertices × energies, energies (or times), sigma, "
+                       "evals_A (and evals_B).")
+    p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
+    p.add_argument("-o", "--output", required=True, help="output .npz file")
+    p.add_argument("--kind", choices=("wks", "hks", "shks"), default="wks",
+                   help="descriptor: wks (default), hks, or shks (scaled HKS)")
+    add_spectrum_arguments(p)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..core import compute_descriptors
+
+    if len(args.meshes) > 2:
+        raise CommandError(f"give one or two meshes, not {len(args.meshes)}")
+    if args.k < 1:
+        raise CommandError(f"--k must be at least 1, got {args.k}")
+    if args.energies < 1:
+        raise CommandError(f"--energies must be at least 1, got {args.energies}")
+    if args.variance <= 0:
+        raise CommandError(f"--variance must be positive, got {args.variance}")
+    output = Path(args.output)
+    if not output.parent.exists():
+        raise CommandError(f"{output}: the folder {output.parent} does not exist")
+    _, spectra = load_spectra(args.meshes, args.k, args.laplacian, args.solver,
+                              cache=not args.no_cache)
+    descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance)
+    arrays = {}
+    for name, values, spectrum in zip("AB", descriptors.values, spectra):
+        arrays[name] = values
+        arrays[f"evals_{name}"] = spectrum.evals
+    if args.kind == "wks":
+        arrays["energies"] = descriptors.grid.energies
+        arrays["sigma"] = np.float64(descriptors.grid.sigma)
+        arrays["delta"] = np.float64(descriptors.grid.delta)
+    else:
+        arrays["times"] = descriptors.grid.times
+    arrays["kind"] = np.str_(args.kind)
+    try:
+        np.savez(output, **arrays)
+    except OSError as exc:
+        raise CommandError(f"{output}: cannot write ({exc.strerror or exc})") from None
+    shapes = ", ".join(f"{n} {arrays[n].shape}" for n in "AB" if n in arrays)
+    print(f"wrote {output}: {shapes}", file=sys.stderr)
+    return 0
