@@ -8,7 +8,6 @@ import pytest
 from wksviewer.core import compute_spectrum, load_mesh
 from wksviewer.core import demo
 from wksviewer.core import shapes
-from wksviewer.core.mesh import mesh_topology
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +75,7 @@ def test_poses_share_one_mesh(pair):
 @pytest.mark.parametrize("index", [0, 1])
 def test_pose_is_a_closed_manifold_sphere(pair, index):
     mesh = pair[index]
-    topology = mesh_topology(mesh)
+    topology = mesh.topology
     assert topology.n_components == 1
     assert topology.boundary_edges == 0
     assert topology.nonmanifold_edges == 0
@@ -161,7 +160,7 @@ def test_skinning_weights_are_a_partition_of_unity():
 def test_teaching_shapes_are_closed_manifolds(name):
     mesh = shapes.EXAMPLES[name]()
     assert 2000 <= mesh.n_vertices <= 5000
-    topology = mesh_topology(mesh)
+    topology = mesh.topology
     assert (topology.n_components, topology.boundary_edges, topology.nonmanifold_edges) == (1, 0, 0)
     assert _single_fan_everywhere(mesh.n_vertices, mesh.faces)
     genus = {"sphere": 0, "ellipsoid": 0, "torus": 1}[name]

@@ -7,7 +7,7 @@ import pytest
 
 from wksviewer.core import compute_descriptors, compute_spectrum, mesh_from_arrays
 from wksviewer.core.distance import feature_distance
-from wksviewer.core.geodesic import GeodesicSolver, edge_graph, geodesic_distances
+from wksviewer.core.geodesic import GeodesicSolver, geodesic_distances
 from wksviewer.core.matching import dense_map, farthest_point_features, greedy_matching
 
 from wksviewer.core.shapes import bumpy_ellipsoid, icosphere
@@ -45,7 +45,7 @@ def test_geodesics_on_the_sphere_are_great_circles():
 
 def test_edge_graph_keeps_each_edge_once():
     mesh = icosphere(1)
-    graph = edge_graph(mesh)
+    graph = mesh.edge_graph
     assert (graph != graph.T).nnz == 0
     f = mesh.faces[0]
     assert graph[f[0], f[1]] == pytest.approx(np.linalg.norm(mesh.vertices[f[0]] -

@@ -14,7 +14,6 @@ from wksviewer.cli import main
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh, mesh_from_arrays
 from wksviewer.core.correspondence import (GroundTruthError, correspondents, ground_truth_path,
                                            read_ground_truth, write_ground_truth)
-from wksviewer.core.mesh import euler_characteristic, mean_edge_length, mesh_topology, vertex_normals
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.perturb import (
     BRIDGE_COUNT, HOLE_COUNT, LOCAL_SCALE, MICRO_FRACTION, NOISE_SIGMA, PERTURBATIONS,
@@ -38,9 +37,9 @@ def directed_edges_unique(mesh) -> bool:
 
 
 def test_the_test_shape_is_closed_outward_and_genus_zero(tube):
-    topo = mesh_topology(tube)
+    topo = tube.topology
     assert (topo.n_components, topo.boundary_edges, topo.nonmanifold_edges) == (1, 0, 0)
-    assert euler_characteristic(tube) == 2
+    assert tube.euler_characteristic == 2
     assert directed_edges_unique(tube)
     v = tube.vertices[tube.faces]
     assert np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() > 0  # outward
@@ -84,8 +83,8 @@ def test_another_seed_gives_another_result(tube, kind):
 # ---------------------------------------------------------------------------- kinds that move
 
 def test_noise_moves_along_normals_by_sigma_and_grows_with_strength(tube):
-    edge = mean_edge_length(tube)
-    normals = vertex_normals(tube)
+    edge = tube.mean_edge_length
+    normals = tube.vertex_normals
     previous = None
     for s in (1, 2, 3, 4, 5):
         result = noise(tube, s, seed=3)
@@ -104,7 +103,7 @@ def test_noise_moves_along_normals_by_sigma_and_grows_with_strength(tube):
 
 
 def test_shot_noise_moves_a_few_vertices_far_and_more_of_them_when_stronger(tube):
-    edge = mean_edge_length(tube)
+    edge = tube.mean_edge_length
     moved_before = set()
     for s in (1, 2, 3, 4, 5):
         result = shot_noise(tube, s, seed=0)
@@ -181,9 +180,9 @@ def test_holes_remove_more_area_when_stronger_and_keep_every_other_face(tube):
             assert mapped <= faces_before  # nested: stronger holes contain the weaker ones
         faces_before, lost_before = mapped, lost
         # separate disks on a sphere-like surface: each one is a boundary loop, χ = 2 − holes
-        assert euler_characteristic(result.mesh) == 2 - count
-        assert mesh_topology(result.mesh).n_components == 1
-        assert mesh_topology(result.mesh).boundary_edges > 0
+        assert result.mesh.euler_characteristic == 2 - count
+        assert result.mesh.topology.n_components == 1
+        assert result.mesh.topology.boundary_edges > 0
 
 
 def test_holes_are_geodesic_disks_of_the_stated_radius(tube):
@@ -221,8 +220,8 @@ def test_micro_holes_cut_one_rings_and_each_lowers_chi_by_one(tube):
         # exactly the faces around the removed vertices went
         around = np.isin(tube.faces, gone).any(axis=1)
         assert result.mesh.n_faces == tube.n_faces - around.sum()
-        assert euler_characteristic(result.mesh) == 2 - count
-        topo = mesh_topology(result.mesh)
+        assert result.mesh.euler_characteristic == 2 - count
+        topo = result.mesh.topology
         assert topo.nonmanifold_edges == 0 and topo.n_components == 1
 
 
@@ -233,11 +232,11 @@ def test_topology_glues_close_but_intrinsically_far_parts_and_lowers_chi_by_two(
         result = topology(tube, s, seed=0)
         count = BRIDGE_COUNT[s - 1]
         assert_kept_vertices_are_source_vertices(tube, result)
-        assert euler_characteristic(result.mesh) == 2 - 2 * count
-        topo = mesh_topology(result.mesh)
+        assert result.mesh.euler_characteristic == 2 - 2 * count
+        topo = result.mesh.topology
         assert (topo.n_components, topo.boundary_edges, topo.nonmanifold_edges) == (1, 0, 0)
         assert directed_edges_unique(result.mesh)  # still consistently oriented
-        chi.append(euler_characteristic(result.mesh))
+        chi.append(result.mesh.euler_characteristic)
         gone = np.setdiff1d(np.arange(tube.n_vertices), result.ground_truth)
         assert gone.size == 2 * count
         # each removed vertex has a partner: close in space, far along the surface
@@ -255,8 +254,8 @@ def test_topology_glues_close_but_intrinsically_far_parts_and_lowers_chi_by_two(
 def test_topology_works_with_inward_faces_and_refuses_a_convex_shape(tube):
     inward = mesh_from_arrays(tube.vertices, tube.faces[:, ::-1], name="inward")
     result = topology(inward, 2, seed=0)
-    assert euler_characteristic(result.mesh) == -2
-    assert mesh_topology(result.mesh).nonmanifold_edges == 0
+    assert result.mesh.euler_characteristic == -2
+    assert result.mesh.topology.nonmanifold_edges == 0
     ball = trimesh.creation.icosphere(3)
     with pytest.raises(PerturbError, match="nearly touch"):
         topology(mesh_from_arrays(ball.vertices, ball.faces, name="ball"), 1, seed=0)
@@ -273,8 +272,8 @@ def test_topology_on_the_demo_pose_whose_legs_only_come_fairly_close():
         pytest.skip(str(exc))
     pose = load_mesh(path)
     result = topology(pose, 5, seed=0)
-    assert euler_characteristic(result.mesh) == euler_characteristic(pose) - 10
-    topo = mesh_topology(result.mesh)
+    assert result.mesh.euler_characteristic == pose.euler_characteristic - 10
+    topo = result.mesh.topology
     assert (topo.n_components, topo.boundary_edges, topo.nonmanifold_edges) == (1, 0, 0)
     spectrum = compute_spectrum(result.mesh, 30, cache=False)
     assert spectrum.k == 30 and np.all(spectrum.evals > 0)
@@ -291,8 +290,8 @@ def test_sampling_has_fewer_vertices_when_stronger_and_maps_to_nearby_source_poi
         counts.append(n)
         # the mapped source vertex lies near the new vertex: within an edge of the new mesh
         error = np.linalg.norm(result.mesh.vertices - tube.vertices[truth], axis=1)
-        assert np.median(error) < 0.5 * mean_edge_length(result.mesh)
-        assert error.max() < 1.5 * mean_edge_length(result.mesh)
+        assert np.median(error) < 0.5 * result.mesh.mean_edge_length
+        assert error.max() < 1.5 * result.mesh.mean_edge_length
         # and is almost always the nearest source vertex outright
         _, nearest = trimesh.proximity.cKDTree(tube.vertices).query(result.mesh.vertices)
         assert (nearest == truth).mean() > 0.9

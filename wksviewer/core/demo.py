@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .mesh import Mesh
+from .mesh import Mesh, unique_edges
 from .meshio import load_mesh
 
 __all__ = ["demo_files", "make_demo_pair", "make_rest_mesh", "write_ply", "DEMO_NAMES"]
@@ -254,9 +254,9 @@ def _surface_nets(values: np.ndarray, origin: np.ndarray, spacing: float):
     return vertices, np.concatenate(quads)
 
 
-def _neighbours(n: int, edges: np.ndarray):
-    """CSR adjacency (indptr, indices) of an undirected edge list."""
-    edges = np.unique(np.sort(edges, axis=1), axis=0)
+def _neighbours(n: int, faces: np.ndarray):
+    """CSR adjacency (indptr, indices) of the triangles' edges, neighbours ascending."""
+    edges = unique_edges(faces, n)
     both = np.concatenate([edges, edges[:, ::-1]])
     order = np.lexsort((both[:, 1], both[:, 0]))
     both = both[order]
@@ -264,7 +264,7 @@ def _neighbours(n: int, edges: np.ndarray):
     return indptr, both[:, 1]
 
 
-def _relax(vertices: np.ndarray, edges: np.ndarray, bones: list[Bone],
+def _relax(vertices: np.ndarray, faces: np.ndarray, bones: list[Bone],
            iterations: int) -> np.ndarray:
     """Tangential umbrella smoothing, reprojected onto the implicit surface after each sweep.
 
@@ -272,7 +272,7 @@ def _relax(vertices: np.ndarray, edges: np.ndarray, bones: list[Bone],
     spacing (and hence the triangle shapes) without shrinking the shape.
     """
     n = vertices.shape[0]
-    indptr, indices = _neighbours(n, edges)
+    indptr, indices = _neighbours(n, faces)
     degree = np.diff(indptr)
     owner = np.repeat(np.arange(n), degree)
     for _ in range(iterations):
@@ -437,8 +437,7 @@ def make_rest_mesh(spacing: float = GRID_SPACING, iterations: int = RELAX_ITERAT
         n_edges = 3 * len(faces) // 2
         if fans is None or (fans != 1).any() or len(vertices) - n_edges + len(faces) != 2:
             continue
-        edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-        vertices = _relax(vertices, edges, bones, iterations)
+        vertices = _relax(vertices, faces, bones, iterations)
         faces = _flip_edges(vertices, faces)
         return vertices, faces
     raise RuntimeError("surface nets gave no closed manifold sphere in any grid frame")

@@ -12,8 +12,11 @@ Two methods, chosen by name:
     meshes (about 2 % on the samba frames), but it is exact for its own graph and needs no
     solver.
 
-Distances are in the mesh's own units; divide by ``sqrt(mesh.area())`` for the unit-area scale
-that Kim et al. (2011) use for errors.
+Both keep to the source's connected component: every vertex of another component (and every
+vertex on no face) is at ∞. Where the heat method cannot run on a mesh (the library rejects it,
+or a solve gives nothing finite) the edge graph serves instead, and :attr:`GeodesicSolver.method`
+says so. Distances are in the mesh's own units; divide by ``sqrt(mesh.area())`` for the
+unit-area scale that Kim et al. (2011) use for errors.
 """
 
 from __future__ import annotations
@@ -21,38 +24,15 @@ from __future__ import annotations
 from typing import Optional, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .progress import CancelFn, ProgressFn, check_cancel
 from .mesh import Mesh
+from .progress import CancelFn, ProgressFn, check_cancel
 
-__all__ = ["GEODESIC_METHODS", "GeodesicSolver", "geodesic_distances", "edge_graph"]
+__all__ = ["GEODESIC_METHODS", "GEODESIC_NAMES", "GeodesicSolver", "geodesic_distances"]
 
 GEODESIC_METHODS = ("heat", "graph")
 GEODESIC_NAMES = {"heat": "heat method (potpourri3d)", "graph": "exact on the edge graph (Dijkstra)"}
-
-
-def edge_graph(mesh: Mesh) -> sp.csr_matrix:
-    """The symmetric (n, n) sparse matrix of edge lengths."""
-    faces = mesh.faces
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    lengths = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
-    return _symmetric_min(mesh, edges, lengths)
-
-
-def _symmetric_min(mesh: Mesh, edges: np.ndarray, lengths: np.ndarray) -> sp.csr_matrix:
-    # every interior edge appears in two faces; keep it once (a plain coo→csr would add them)
-    n = mesh.n_vertices
-    low = np.minimum(edges[:, 0], edges[:, 1])
-    high = np.maximum(edges[:, 0], edges[:, 1])
-    key = low * n + high
-    _, first = np.unique(key, return_index=True)
-    rows, cols, weights = low[first], high[first], lengths[first]
-    graph = sp.coo_matrix((np.concatenate([weights, weights]),
-                           (np.concatenate([rows, cols]), np.concatenate([cols, rows]))),
-                          shape=(n, n))
-    return graph.tocsr()
 
 
 class GeodesicSolver:
@@ -62,6 +42,8 @@ class GeodesicSolver:
     ----------
     mesh : Mesh
     method : {"heat", "graph"}
+        The method asked for; :attr:`method` is the one in use (``"graph"`` where the heat
+        method cannot be set up on this mesh).
     """
 
     def __init__(self, mesh: Mesh, method: str = "heat"):
@@ -70,19 +52,26 @@ class GeodesicSolver:
         self.mesh = mesh
         self.method = method
         self._cache: dict[int, np.ndarray] = {}
+        self._used = np.flatnonzero(mesh.used_vertices)
+        self._index = np.full(mesh.n_vertices, -1, dtype=np.int64)
+        self._index[self._used] = np.arange(self._used.size)
+        self._heat = None
         if method == "heat":
             import potpourri3d
 
-            self._solver = potpourri3d.MeshHeatMethodDistanceSolver(mesh.vertices, mesh.faces)
-        else:
-            self._graph = edge_graph(mesh)
+            try:  # on the vertices that faces use: the library wants no isolated vertex
+                self._heat = potpourri3d.MeshHeatMethodDistanceSolver(
+                    np.ascontiguousarray(mesh.vertices[self._used]),
+                    np.ascontiguousarray(self._index[mesh.faces]))
+            except Exception:  # noqa: BLE001 - an odd mesh the library rejects: graph distances
+                self.method = "graph"
 
     @property
     def description(self) -> str:
         return GEODESIC_NAMES[self.method]
 
     def from_source(self, source: int, keep: bool = True) -> np.ndarray:
-        """(n,) float64 distances from one vertex; unreachable vertices are inf.
+        """(n,) float64 distances from one vertex; ∞ off its component and on no face.
 
         ``keep=False`` does not store the result (for one pass over many sources, where a
         cache of n floats per source would grow large).
@@ -91,15 +80,31 @@ class GeodesicSolver:
         hit = self._cache.get(source)
         if hit is not None:
             return hit
-        if self.method == "heat":
-            d = np.asarray(self._solver.compute_distance(source), np.float64)
-            # the heat method has no notion of components: another component's values are noise
-            d = np.where(np.isfinite(d), d, np.inf)
-            d[source] = 0.0
-        else:
-            d = csgraph.dijkstra(self._graph, indices=source)
+        d = self._heat_distances(source) if self._heat is not None else None
+        if d is None:
+            d = csgraph.dijkstra(self.mesh.edge_graph, indices=source)
+        d = np.where(np.isfinite(d), np.maximum(d, 0.0), np.inf)
+        # the heat method has no notion of components: another component's values are noise
+        component = self.mesh.topology.component
+        d[component != component[source]] = np.inf
+        d[source] = 0.0
         if keep:
             self._cache[source] = d
+        return d
+
+    def _heat_distances(self, source: int) -> Optional[np.ndarray]:
+        """The heat method's distances, or None where it gives nothing finite (the graph then
+        serves)."""
+        if self._index[source] < 0:
+            return None
+        try:
+            inside = np.asarray(self._heat.compute_distance(int(self._index[source])), np.float64)
+        except Exception:  # noqa: BLE001 - a solve the library cannot do: graph distances
+            return None
+        if not np.isfinite(inside).any():
+            return None
+        d = np.full(self.mesh.n_vertices, np.inf)
+        d[self._used] = inside
         return d
 
     def from_sources(self, sources: Sequence[int], progress: Optional[ProgressFn] = None,
@@ -121,7 +126,8 @@ class GeodesicSolver:
 def geodesic_distances(mesh: Mesh, sources: Sequence[int], method: str = "heat",
                        progress: Optional[ProgressFn] = None,
                        cancel: Optional[CancelFn] = None) -> np.ndarray:
-    """Geodesic distances from each source vertex to every vertex.
+    """Geodesic distances from each source vertex to every vertex (a one-off
+    :class:`GeodesicSolver`).
 
     Parameters
     ----------
@@ -133,7 +139,6 @@ def geodesic_distances(mesh: Mesh, sources: Sequence[int], method: str = "heat",
     Returns
     -------
     (s, n) float64
-        In the mesh's units; ``inf`` where a vertex cannot be reached (another component,
-        graph method).
+        In the mesh's units; ``inf`` off the source's component.
     """
     return GeodesicSolver(mesh, method).from_sources(sources, progress, cancel)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .mesh import Mesh, Topology, mesh_topology
+from .mesh import Mesh, Topology, lumped_mass
 
 __all__ = ["Operators", "cotan_laplacian", "lumped_mass", "build_operators"]
 
@@ -73,13 +73,6 @@ def cotan_laplacian(vertices: np.ndarray, faces: np.ndarray) -> sp.csr_matrix:
     return (off + sp.diags(diagonal)).tocsr()
 
 
-def lumped_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Barycentric lumped mass: one third of each incident triangle's area. (n,) float64."""
-    v0, v1, v2 = (vertices[faces[:, c]] for c in range(3))
-    areas = 0.5 * np.linalg.norm(np.cross(v1 - v0, v2 - v0), axis=1)
-    return np.bincount(faces.ravel(), weights=np.repeat(areas / 3.0, 3), minlength=vertices.shape[0])
-
-
 def build_operators(mesh: Mesh, laplacian: str = "auto") -> Operators:
     """L and M for a mesh, at its original scale.
 
@@ -91,7 +84,7 @@ def build_operators(mesh: Mesh, laplacian: str = "auto") -> Operators:
     """
     if laplacian not in LAPLACIANS:
         raise ValueError(f"laplacian must be one of {LAPLACIANS}, got {laplacian!r}")
-    topology = mesh_topology(mesh)
+    topology = mesh.topology
     if laplacian == "auto":
         if topology.nonmanifold_edges:
             laplacian = "robust"
@@ -105,7 +98,7 @@ def build_operators(mesh: Mesh, laplacian: str = "auto") -> Operators:
 
     if laplacian == "cotan":
         stiffness = cotan_laplacian(mesh.vertices, mesh.faces)
-        mass = lumped_mass(mesh.vertices, mesh.faces)
+        mass = np.array(mesh.mass)
     else:
         stiffness, mass = _robust(mesh)
     return Operators(stiffness, mass, laplacian, reason, topology)

@@ -1,4 +1,5 @@
-"""The triangle mesh: an immutable :class:`Mesh`, validating arrays into one, and its topology.
+"""The triangle mesh: an immutable :class:`Mesh` whose derived quantities (edges, areas, mass,
+normals, topology, the edge graph) are computed once and cached, and validating arrays into one.
 
 The one rule that matters here: vertex indices stay those of the file. Correspondences
 between poses (vertex i of one file is vertex i of the other) depend on it, so nothing here
@@ -10,13 +11,14 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["Mesh", "MeshError", "mesh_from_arrays", "Topology", "mesh_topology",
-           "mean_edge_length", "vertex_normals", "euler_characteristic", "unique_edges"]
+__all__ = ["Mesh", "MeshError", "mesh_from_arrays", "Topology", "unique_edges", "face_areas",
+           "lumped_mass"]
 
 
 class MeshError(ValueError):
@@ -75,20 +77,109 @@ class Mesh:
     def n_faces(self) -> int:
         return int(self.faces.shape[0])
 
-    @property
+    @cached_property
     def used_vertices(self) -> np.ndarray:
-        """(n,) bool: True for vertices that belong to at least one face."""
+        """(n,) bool, read-only: True for vertices that belong to at least one face."""
         used = np.zeros(self.n_vertices, dtype=bool)
         used[self.faces.ravel()] = True
-        return used
+        return _frozen(used)
 
     def face_areas(self) -> np.ndarray:
-        """(m,) float64 triangle areas."""
-        return _face_areas(self.vertices, self.faces)
+        """(m,) float64 triangle areas (read-only)."""
+        return self._face_areas
+
+    @cached_property
+    def _face_areas(self) -> np.ndarray:
+        return _frozen(face_areas(self.vertices, self.faces))
 
     def area(self) -> float:
         """Total surface area."""
         return float(self.face_areas().sum())
+
+    @cached_property
+    def mass(self) -> np.ndarray:
+        """(n,) float64, read-only: the lumped (barycentric) mass, one third of the area of
+        every face around a vertex; zero for vertices on no face (:func:`lumped_mass`)."""
+        return _frozen(lumped_mass(self.vertices, self.faces))
+
+    @cached_property
+    def _edges_and_counts(self) -> tuple[np.ndarray, np.ndarray]:
+        edges, counts = unique_edges(self.faces, self.n_vertices, return_counts=True)
+        return _frozen(edges), _frozen(counts)
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(e, 2) int64, read-only: every edge once, lower index first, sorted."""
+        return self._edges_and_counts[0]
+
+    @property
+    def edge_face_counts(self) -> np.ndarray:
+        """(e,) int64, read-only: faces around each edge of :attr:`edges` (1 on a boundary,
+        2 inside, more where the surface is not manifold)."""
+        return self._edges_and_counts[1]
+
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        """(e,) float64, read-only: the length of each edge of :attr:`edges`."""
+        edges = self.edges
+        return _frozen(np.linalg.norm(self.vertices[edges[:, 0]] - self.vertices[edges[:, 1]],
+                                      axis=1))
+
+    @property
+    def mean_edge_length(self) -> float:
+        """Mean length of the mesh's edges (each counted once)."""
+        return float(self.edge_lengths.mean())
+
+    @cached_property
+    def edge_graph(self) -> sp.csr_matrix:
+        """The symmetric (n, n) sparse matrix of edge lengths (each edge once in each
+        direction): the graph of exact shortest paths along the edges."""
+        edges, lengths, n = self.edges, self.edge_lengths, self.n_vertices
+        graph = sp.coo_matrix((np.concatenate([lengths, lengths]),
+                               (np.concatenate([edges[:, 0], edges[:, 1]]),
+                                np.concatenate([edges[:, 1], edges[:, 0]]))), shape=(n, n))
+        return graph.tocsr()
+
+    @cached_property
+    def vertex_normals(self) -> np.ndarray:
+        """(n, 3) float64, read-only: area-weighted unit vertex normals; zero for vertices on
+        no face."""
+        v = self.vertices[self.faces]
+        face_normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])  # length = 2 × area
+        normals = np.zeros_like(self.vertices)
+        for corner in range(3):
+            np.add.at(normals, self.faces[:, corner], face_normals)
+        length = np.linalg.norm(normals, axis=1)
+        nonzero = length > 0
+        normals[nonzero] /= length[nonzero, None]
+        return _frozen(normals)
+
+    @cached_property
+    def topology(self) -> "Topology":
+        """Connected components (over faces) and boundary / non-manifold edge counts."""
+        n = self.n_vertices
+        edges, counts = self.edges, self.edge_face_counts
+        graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        used = self.used_vertices
+        component = np.full(n, -1, dtype=np.int64)
+        _, component[used] = np.unique(labels[used], return_inverse=True)
+        return Topology(n_components=int(component.max() + 1), component=_frozen(component),
+                        boundary_edges=int((counts == 1).sum()),
+                        nonmanifold_edges=int((counts > 2).sum()))
+
+    @property
+    def euler_characteristic(self) -> int:
+        """χ = V − E + F, counting only vertices that belong to a face."""
+        return int(self.used_vertices.sum()) - int(self.edges.shape[0]) + self.n_faces
+
+    @cached_property
+    def interior_vertices(self) -> np.ndarray:
+        """(n,) bool, read-only: used vertices on no boundary or non-manifold edge."""
+        bad = self.edges[self.edge_face_counts != 2]
+        interior = self.used_vertices.copy()
+        interior[bad.ravel()] = False
+        return _frozen(interior)
 
     def with_vertices(self, vertices: np.ndarray, name: str | None = None) -> "Mesh":
         """The same connectivity with new vertex positions."""
@@ -98,9 +189,65 @@ class Mesh:
         return f"Mesh({self.name!r}, {self.n_vertices} vertices, {self.n_faces} faces)"
 
 
-def _face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class Topology:
+    """Counts that decide which Laplacian to use and what to tell the user.
+
+    Attributes
+    ----------
+    n_components : int
+        Connected components (over faces).
+    component : (n,) int64
+        Each vertex's component, −1 for vertices on no face.
+    boundary_edges, nonmanifold_edges : int
+        Edges with one face, and with more than two.
+    """
+
+    n_components: int
+    component: np.ndarray
+    boundary_edges: int
+    nonmanifold_edges: int
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m,) float64 areas of the triangles ``faces`` (m, 3) over ``vertices`` (n, 3)."""
     v = vertices[faces]
     return 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+
+
+def lumped_mass(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Barycentric lumped mass: one third of each incident triangle's area. (n,) float64."""
+    return np.bincount(faces.ravel(), weights=np.repeat(face_areas(vertices, faces) / 3.0, 3),
+                       minlength=vertices.shape[0])
+
+
+def unique_edges(faces: np.ndarray, n: int, return_counts: bool = False):
+    """The edges of triangles, each once: the one routine every edge list comes from.
+
+    Parameters
+    ----------
+    faces : (m, 3) int
+    n : int
+        Number of vertices (indices are below it).
+    return_counts : bool
+        Also return how many triangles share each edge.
+
+    Returns
+    -------
+    edges : (e, 2) int64
+        Lower index first, sorted by (lower, higher).
+    counts : (e,) int64, with ``return_counts`` only
+    """
+    faces = np.asarray(faces, np.int64)
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    keys, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
+    pairs = np.stack([keys // n, keys % n], axis=1)
+    return (pairs, counts) if return_counts else pairs
 
 
 def mesh_from_arrays(vertices, faces, name: str = "mesh", source: str | None = None,
@@ -147,7 +294,7 @@ def mesh_from_arrays(vertices, faces, name: str = "mesh", source: str | None = N
         raise MeshError(f"{label}: a face uses vertex index {worst}, but the file has only "
                         f"{vertices.shape[0]} vertices (valid indices are 0..{vertices.shape[0] - 1})")
 
-    areas = _face_areas(vertices, faces)
+    areas = face_areas(vertices, faces)
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     scale = float(np.median(areas[~repeated])) if (~repeated).any() else 0.0
     degenerate = repeated | (areas <= 1e-12 * scale)
@@ -192,66 +339,3 @@ def _triangulate(faces, label: str) -> tuple[np.ndarray, int]:
         for j in range(1, len(polygon) - 1):
             triangles.append((polygon[0], polygon[j], polygon[j + 1]))
     return np.asarray(triangles, dtype=np.int64).reshape(-1, 3), n_polygons
-
-
-@dataclass(frozen=True)
-class Topology:
-    """Counts that decide which Laplacian to use and what to tell the user."""
-
-    n_components: int
-    component: np.ndarray  # (n,) int, -1 for vertices on no face
-    boundary_edges: int
-    nonmanifold_edges: int
-
-
-def mesh_topology(mesh: Mesh) -> Topology:
-    """Connected components (over faces) and boundary / non-manifold edge counts."""
-    faces = mesh.faces
-    n = mesh.n_vertices
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
-    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
-    used = mesh.used_vertices
-    component = np.full(n, -1, dtype=np.int64)
-    _, component[used] = np.unique(labels[used], return_inverse=True)
-    return Topology(
-        n_components=int(component.max() + 1),
-        component=component,
-        boundary_edges=int((counts == 1).sum()),
-        nonmanifold_edges=int((counts > 2).sum()),
-    )
-
-
-def mean_edge_length(mesh: Mesh) -> float:
-    """Mean length of the mesh's (unique) edges."""
-    edges = unique_edges(mesh.faces, mesh.n_vertices)
-    return float(np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]],
-                                axis=1).mean())
-
-
-def vertex_normals(mesh: Mesh) -> np.ndarray:
-    """Area-weighted unit vertex normals, (n, 3) float64; zero for vertices on no face."""
-    v = mesh.vertices[mesh.faces]
-    face_normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])  # length = 2 × area
-    normals = np.zeros_like(mesh.vertices)
-    for corner in range(3):
-        np.add.at(normals, mesh.faces[:, corner], face_normals)
-    length = np.linalg.norm(normals, axis=1)
-    nonzero = length > 0
-    normals[nonzero] /= length[nonzero, None]
-    return normals
-
-
-def euler_characteristic(mesh: Mesh) -> int:
-    """χ = V − E + F, counting only vertices that belong to a face."""
-    edges = unique_edges(mesh.faces, mesh.n_vertices)
-    return int(mesh.used_vertices.sum()) - int(edges.shape[0]) + mesh.n_faces
-
-
-def unique_edges(faces: np.ndarray, n: int) -> np.ndarray:
-    """(e, 2) int64 edges of ``faces`` (m, 3) over ``n`` vertices, each once, low index first,
-    sorted."""
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    keys = np.unique(edges[:, 0] * n + edges[:, 1])
-    return np.stack([keys // n, keys % n], axis=1)

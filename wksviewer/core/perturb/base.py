@@ -1,5 +1,5 @@
 """What every perturbation shares: the result type, argument checks, and small mesh surgery
-(sub-meshes that keep the map, debris removal, neighbourhoods, geodesics from one vertex)."""
+(sub-meshes that keep the map, debris removal, neighbourhoods)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,12 @@ from typing import Callable, Optional
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import connected_components
 
-from ..mesh import Mesh, mesh_from_arrays, mesh_topology, unique_edges
+from ..mesh import Mesh, mesh_from_arrays
 
 __all__ = ["STRENGTHS", "PerturbError", "Perturbation", "Kind", "check_arguments", "result_name",
-           "submesh", "drop_fragments", "face_components", "edge_length_graph",
-           "neighbours_within", "vertex_mass", "interior_vertices", "Geodesics"]
+           "submesh", "drop_fragments", "face_components", "neighbours_within"]
 
 STRENGTHS = (1, 2, 3, 4, 5)
 #: Fragments of fewer faces than this that a cut leaves behind are dropped with the cut.
@@ -62,15 +61,6 @@ class Kind:
     function: Optional[Callable] = None
 
 
-def edge_length_graph(mesh: Mesh) -> sp.csr_matrix:
-    """Symmetric (n, n) graph of the mesh's edges weighted by their lengths."""
-    n = mesh.n_vertices
-    edges = unique_edges(mesh.faces, n)
-    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
-    graph = sp.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return (graph + graph.T).tocsr()
-
-
 def neighbours_within(graph: sp.csr_matrix, vertex: int, rings: int) -> np.ndarray:
     """Vertices at most ``rings`` edges from ``vertex`` (itself included)."""
     reached = np.array([vertex])
@@ -81,69 +71,6 @@ def neighbours_within(graph: sp.csr_matrix, vertex: int, rings: int) -> np.ndarr
         frontier = np.setdiff1d(nxt, reached)
         reached = np.union1d(reached, frontier)
     return reached
-
-
-def vertex_mass(mesh: Mesh) -> np.ndarray:
-    return np.bincount(mesh.faces.ravel(), weights=np.repeat(mesh.face_areas() / 3.0, 3),
-                       minlength=mesh.n_vertices)
-
-
-def interior_vertices(mesh: Mesh) -> np.ndarray:
-    """(n,) bool: used vertices on no boundary or non-manifold edge."""
-    n = mesh.n_vertices
-    faces = mesh.faces
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    keys, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
-    bad = keys[counts != 2]
-    interior = mesh.used_vertices.copy()
-    interior[bad // n] = False
-    interior[bad % n] = False
-    return interior
-
-
-class Geodesics:
-    """Geodesic distance from single vertices, computed on one mesh many times.
-
-    The heat method (Crane et al. 2013, through potpourri3d, on the robust intrinsic
-    triangulation) where it runs, Dijkstra on the edge graph otherwise (a slight overestimate).
-    Vertices in other components than the source, and unused vertices, are at ∞.
-    """
-
-    def __init__(self, mesh: Mesh):
-        self.mesh = mesh
-        self.used = np.flatnonzero(mesh.used_vertices)
-        index = np.full(mesh.n_vertices, -1, dtype=np.int64)
-        index[self.used] = np.arange(self.used.size)
-        self.index = index
-        self.component = mesh_topology(mesh).component
-        self.method = "heat"
-        try:
-            import potpourri3d
-
-            self._solver = potpourri3d.MeshHeatMethodDistanceSolver(
-                np.ascontiguousarray(mesh.vertices[self.used]),
-                np.ascontiguousarray(index[mesh.faces]))
-        except Exception:  # an odd mesh the library rejects: exact graph distances instead
-            self._solver = None
-            self.method = "dijkstra"
-            self._graph = edge_length_graph(mesh)
-
-    def __call__(self, vertex: int) -> np.ndarray:
-        distance = None
-        if self._solver is not None:
-            try:
-                inside = np.asarray(self._solver.compute_distance(int(self.index[vertex])), float)
-                distance = np.full(self.mesh.n_vertices, np.inf)
-                distance[self.used] = inside
-            except Exception:
-                distance = None
-        if distance is None or not np.isfinite(distance[self.used]).any():
-            if not hasattr(self, "_graph"):
-                self._graph = edge_length_graph(self.mesh)
-            distance = dijkstra(self._graph, indices=int(vertex))
-        distance = np.where(np.isfinite(distance), np.maximum(distance, 0.0), np.inf)
-        distance[self.component != self.component[vertex]] = np.inf
-        return distance
 
 
 def submesh(vertices: np.ndarray, faces: np.ndarray, source_index: np.ndarray, name: str,
@@ -189,7 +116,7 @@ def drop_fragments(faces: np.ndarray, kept: np.ndarray, n: int,
 
 def face_components(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     """(m,) component of each face and (c,) faces per component."""
-    component = mesh_topology(mesh).component
+    component = mesh.topology.component
     face_component = component[mesh.faces[:, 0]]
     return face_component, np.bincount(face_component)
 

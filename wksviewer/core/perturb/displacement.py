@@ -8,9 +8,10 @@ from typing import Optional
 
 import numpy as np
 
-from ..mesh import Mesh, mean_edge_length, vertex_normals
+from ..geodesic import GeodesicSolver
+from ..mesh import Mesh
 from ..progress import CancelFn, ProgressFn, check_cancel
-from .base import Geodesics, Perturbation, check_arguments, result_name, vertex_mass
+from .base import Perturbation, check_arguments, result_name
 
 __all__ = ["noise", "shot_noise", "scale", "local_scale"]
 
@@ -31,10 +32,10 @@ def noise(mesh: Mesh, strength: int = 3, seed: int = 0, *, progress: Optional[Pr
     """
     level = check_arguments(mesh, strength, seed)
     rng = np.random.default_rng(seed)
-    sigma = NOISE_SIGMA[level] * mean_edge_length(mesh)
+    sigma = NOISE_SIGMA[level] * mesh.mean_edge_length
     # one draw per vertex, scaled by the level: strengths of one seed are nested
     amount = rng.standard_normal(mesh.n_vertices) * sigma
-    moved = mesh.vertices + amount[:, None] * vertex_normals(mesh)
+    moved = mesh.vertices + amount[:, None] * mesh.vertex_normals
     result = mesh.with_vertices(moved, name=result_name(mesh, "noise", strength))
     return Perturbation(result, np.arange(mesh.n_vertices, dtype=np.int64), "noise", strength,
                         seed, f"normal noise σ = {sigma:.4g} ({NOISE_SIGMA[level]:g} mean edge "
@@ -55,10 +56,10 @@ def shot_noise(mesh: Mesh, strength: int = 3, seed: int = 0, *,
     order = rng.permutation(used)
     size = rng.uniform(*SHOT_DISTANCE, size=order.size) * rng.choice([-1.0, 1.0], size=order.size)
     count = min(order.size, max(strength, int(round(SHOT_FRACTION[level] * used.size))))
-    edge = mean_edge_length(mesh)
+    edge = mesh.mean_edge_length
     hit = order[:count]
     moved = np.array(mesh.vertices)
-    moved[hit] += (size[:count] * edge)[:, None] * vertex_normals(mesh)[hit]
+    moved[hit] += (size[:count] * edge)[:, None] * mesh.vertex_normals[hit]
     result = mesh.with_vertices(moved, name=result_name(mesh, "shotnoise", strength))
     return Perturbation(result, np.arange(mesh.n_vertices, dtype=np.int64), "shotnoise",
                         strength, seed, f"moved {count} vertices by 5–10 mean edge lengths "
@@ -75,7 +76,7 @@ def scale(mesh: Mesh, strength: int = 3, seed: int = 0, *, progress: Optional[Pr
     level = check_arguments(mesh, strength, seed)
     grow = np.random.default_rng(seed).random() < 0.5
     factor = 2.0 ** (SCALE_EXPONENT[level] if grow else -SCALE_EXPONENT[level])
-    mass = vertex_mass(mesh)
+    mass = mesh.mass
     centre = (mass[:, None] * mesh.vertices).sum(axis=0) / mass.sum()
     moved = centre + factor * (mesh.vertices - centre)
     result = mesh.with_vertices(moved, name=result_name(mesh, "scale", strength))
@@ -96,11 +97,11 @@ def local_scale(mesh: Mesh, strength: int = 3, seed: int = 0, *,
     level = check_arguments(mesh, strength, seed)
     rng = np.random.default_rng(seed)
     radius = math.sqrt(LOCAL_AREA * mesh.area() / math.pi)
-    mass = vertex_mass(mesh)
+    mass = mesh.mass
     candidates = np.flatnonzero(mass > 0)
     centre = int(rng.choice(candidates, p=mass[candidates] / mass[candidates].sum()))
     check_cancel(cancel)
-    distance = Geodesics(mesh)(centre)
+    distance = GeodesicSolver(mesh).from_source(centre, keep=False)
     inside = distance < radius
     weight = np.zeros(mesh.n_vertices)
     weight[inside] = (1.0 - (distance[inside] / radius) ** 2) ** 2

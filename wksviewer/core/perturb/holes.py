@@ -8,11 +8,11 @@ from typing import Optional
 
 import numpy as np
 
+from ..geodesic import GeodesicSolver
 from ..mesh import Mesh
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
-from .base import (Geodesics, Perturbation, PerturbError, check_arguments, drop_fragments,
-                   edge_length_graph, face_components, interior_vertices, neighbours_within,
-                   result_name, submesh, vertex_mass)
+from .base import (Perturbation, PerturbError, check_arguments, drop_fragments, face_components,
+                   neighbours_within, result_name, submesh)
 
 __all__ = ["holes", "micro_holes"]
 
@@ -35,9 +35,9 @@ def holes(mesh: Mesh, strength: int = 3, seed: int = 0, *, progress: Optional[Pr
     rng = np.random.default_rng(seed)
     count = HOLE_COUNT[level]
     radius = math.sqrt(HOLE_AREA * mesh.area() / math.pi)
-    geodesics = Geodesics(mesh)
-    mass = vertex_mass(mesh)
-    eligible = interior_vertices(mesh)
+    geodesics = GeodesicSolver(mesh)
+    mass = mesh.mass
+    eligible = mesh.interior_vertices
     nearest = np.full(mesh.n_vertices, np.inf)
     removed = np.zeros(mesh.n_faces, dtype=bool)
     made = 0
@@ -49,7 +49,7 @@ def holes(mesh: Mesh, strength: int = 3, seed: int = 0, *, progress: Optional[Pr
             break
         weight = mass[candidates]
         centre = int(rng.choice(candidates, p=weight / weight.sum()))
-        distance = geodesics(centre)
+        distance = geodesics.from_source(centre, keep=False)
         nearest = np.minimum(nearest, distance)
         removed |= distance[mesh.faces].mean(axis=1) < radius
     else:
@@ -80,8 +80,8 @@ def micro_holes(mesh: Mesh, strength: int = 3, seed: int = 0, *,
     rng = np.random.default_rng(seed)
     used = np.flatnonzero(mesh.used_vertices)
     count = max(1, int(round(MICRO_FRACTION[level] * used.size)))
-    graph = edge_length_graph(mesh)
-    interior = interior_vertices(mesh)
+    graph = mesh.edge_graph
+    interior = mesh.interior_vertices
     blocked = ~interior
     centres = []
     for step, vertex in enumerate(rng.permutation(used)):

@@ -10,10 +10,10 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from ..mesh import Mesh, vertex_normals
+from ..mesh import Mesh, unique_edges
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
-from .base import (Perturbation, PerturbError, check_arguments, edge_length_graph,
-                   interior_vertices, neighbours_within, result_name, submesh)
+from .base import (Perturbation, PerturbError, check_arguments, neighbours_within, result_name,
+                   submesh)
 
 __all__ = ["topology"]
 
@@ -145,17 +145,15 @@ def _zip_loops(loop_p: np.ndarray, loop_q: np.ndarray, vertices: np.ndarray,
     return np.asarray(triangles, dtype=np.int64)
 
 
-def _valid_tube(tube: np.ndarray, faces: np.ndarray, n: int) -> bool:
+def _valid_tube(tube: np.ndarray, mesh: Mesh) -> bool:
     """True when the tube's new edges are not edges of the mesh nor used more than twice."""
-    edges = np.sort(np.concatenate([tube[:, [0, 1]], tube[:, [1, 2]], tube[:, [2, 0]]]), axis=1)
-    keys, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
+    n = mesh.n_vertices
+    edges, counts = unique_edges(tube, n, return_counts=True)
     if (counts > 2).any():
         return False
-    existing = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]),
-                       axis=1)
-    existing = existing[:, 0] * n + existing[:, 1]
-    diagonals = keys[counts == 2]
-    return not np.isin(diagonals, existing).any()
+    diagonals = edges[counts == 2]
+    return not np.isin(diagonals[:, 0] * n + diagonals[:, 1],
+                       mesh.edges[:, 0] * n + mesh.edges[:, 1]).any()
 
 
 def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
@@ -166,14 +164,14 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
     vertices = mesh.vertices
     area = mesh.area()
     reach = max(r for r, _ in SHORTCUT_TIERS) * math.sqrt(area)
-    normals = vertex_normals(mesh)
+    normals = mesh.vertex_normals
     signed_volume = np.einsum("ij,ij->i", vertices[mesh.faces[:, 0]],
                               np.cross(vertices[mesh.faces[:, 1]], vertices[mesh.faces[:, 2]])).sum()
     # faces wound inward: the gap is where their normals point apart, and the loops turn the
     # other way about the gap's axis
     sense = -1.0 if signed_volume < 0 else 1.0
     normals = sense * normals
-    interior = interior_vertices(mesh)
+    interior = mesh.interior_vertices
     candidates = np.flatnonzero(interior)
     if candidates.size < 2:
         return []
@@ -189,7 +187,7 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
               & (np.einsum("ij,ij->i", normals[q], -direction) > 0.5))
     p, q, gap = p[facing], q[facing], gap[facing]
     order = np.argsort(gap, kind="stable")
-    graph = edge_length_graph(mesh)
+    graph = mesh.edge_graph
     tree = cKDTree(vertices)
     blocked = ~interior
     chosen: list[tuple[int, int, float, np.ndarray]] = []
@@ -232,6 +230,6 @@ def _try_shortcut(mesh, a, b, gap, far, graph, tree, interior, blocked, sense):
         return None
     axis = sense * (vertices[b] - vertices[a])
     tube = _zip_loops(loop_a, loop_b, vertices, axis / np.linalg.norm(axis))
-    if tube is None or not _valid_tube(tube, mesh.faces, mesh.n_vertices):
+    if tube is None or not _valid_tube(tube, mesh):
         return None
     return a, b, float(np.linalg.norm(vertices[b] - vertices[a])), tube
