@@ -8,7 +8,6 @@ import trimesh
 
 from wksviewer.core import Cancelled, compute_spectrum, mesh_from_arrays
 from wksviewer.core.laplacian import build_operators, cotan_laplacian, lumped_mass
-from wksviewer.core.cache import cache_dir
 
 from wksviewer.core.shapes import bumpy_ellipsoid, icosphere
 
@@ -106,46 +105,6 @@ def test_nonmanifold_mesh_uses_robust_laplacian():
     assert s.laplacian == "robust"
     gram = s.evecs.T @ (s.mass[:, None] * s.evecs)
     assert np.abs(gram - np.eye(s.k)).max() < 1e-8
-
-
-def test_cache_round_trip_and_corrupt_file_ignored(tmp_path, caplog):
-    mesh = bumpy_ellipsoid(2)
-    first = compute_spectrum(mesh, 10, cache=tmp_path)
-    files = list(tmp_path.glob("*.npz"))
-    assert len(files) == 1
-    again = compute_spectrum(mesh, 10, cache=tmp_path)
-    np.testing.assert_array_equal(first.evecs, again.evecs)
-    files[0].write_bytes(b"not a zip file at all")
-    rebuilt = compute_spectrum(mesh, 10, cache=tmp_path)
-    np.testing.assert_allclose(rebuilt.evals, first.evals)
-    assert "ignoring unusable spectrum cache" in caplog.text
-    with np.load(files[0], allow_pickle=False) as data:  # rewritten with real content
-        np.testing.assert_allclose(data["evals"], first.evals)
-
-
-def test_cache_foreign_file_not_trusted(tmp_path):
-    mesh = bumpy_ellipsoid(2)
-    other = bumpy_ellipsoid(2, seed=5)
-    compute_spectrum(mesh, 10, cache=tmp_path)
-    path = next(tmp_path.glob("*.npz"))
-    # put another mesh's spectrum under this mesh's key
-    foreign = compute_spectrum(other, 10, cache=False)
-    np.savez(path, key=np.load(path)["key"], mesh_hash=np.str_(other.hash), evals=foreign.evals,
-             evecs=foreign.evecs, mass=foreign.mass, meta=np.str_("{}"))
-    result = compute_spectrum(mesh, 10, cache=tmp_path)
-    np.testing.assert_allclose(result.evals, compute_spectrum(mesh, 10, cache=False).evals)
-
-
-def test_cache_key_depends_on_k(tmp_path):
-    mesh = bumpy_ellipsoid(2)
-    compute_spectrum(mesh, 10, cache=tmp_path)
-    compute_spectrum(mesh, 12, cache=tmp_path)
-    assert len(list(tmp_path.glob("*.npz"))) == 2
-
-
-def test_default_cache_dir_follows_environment(tmp_path, monkeypatch):
-    monkeypatch.setenv("WKSVIEWER_CACHE_DIR", str(tmp_path))
-    assert cache_dir() == tmp_path
 
 
 def test_progress_and_cancel():

@@ -6,9 +6,10 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Optional
 
 __all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "load_spectra",
-           "writable_output"]
+           "output_path", "write_output"]
 
 
 class CommandError(Exception):
@@ -94,11 +95,35 @@ class _null:
         pass
 
 
-def writable_output(path: str | None, option: str) -> Path | None:
-    """``path`` as a Path whose folder exists (None stays None), else a CommandError."""
+def output_path(path, option: str, inputs=(), others=()) -> Optional[Path]:
+    """An output the command may write, checked before any work (None stays None).
+
+    Refused with a :class:`CommandError` (see :func:`wksviewer.core.files.check_output`): an
+    output that is one of ``inputs`` by path, symbolic link or hard link, a folder, a device or
+    other non-regular file, a missing or read-only folder, and one that is the same file as
+    another output of the command (``others``).
+    """
+    from ..core.files import OutputError, check_output, same_file
+
     if path is None:
         return None
-    path = Path(path)
-    if not path.parent.exists():
-        raise CommandError(f"{path}: the folder {path.parent} does not exist ({option})")
+    try:
+        path = check_output(path, [p for p in inputs if p is not None], option)
+    except OutputError as exc:
+        raise CommandError(str(exc)) from None
+    for other in others:
+        if other is not None and same_file(path, other):
+            raise CommandError(f"{path}: is also the output {other}; give two files ({option})")
     return path
+
+
+def write_output(path: Path, write, what: str = "", report: bool = True) -> None:
+    """Call ``write(path)``, which writes ``path`` atomically; an OSError becomes one line
+    (:class:`CommandError`); with ``report``, success says ``wrote PATH`` (and ``what``) on
+    stderr."""
+    try:
+        write(path)
+    except OSError as exc:
+        raise CommandError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    if report:
+        print(f"wrote {path}{': ' + what if what else ''}", file=sys.stderr)

@@ -8,10 +8,9 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-from ._common import CommandError, add_spectrum_arguments, load_spectra
+from ._common import CommandError, add_spectrum_arguments, load_spectra, output_path, write_output
 
 __all__ = ["register", "run"]
 
@@ -23,7 +22,8 @@ def register(sub) -> None:
                        "Writes A (and B): vertices × energies, energies (or times), sigma, "
                        "evals_A (and evals_B).")
     p.add_argument("meshes", nargs="+", metavar="MESH", help="one or two mesh files")
-    p.add_argument("-o", "--output", required=True, help="output .npz file")
+    p.add_argument("-o", "--output", required=True,
+                   help="output .npz file (.npz is added to a name without it)")
     p.add_argument("--kind", choices=("wks", "hks", "shks"), default="wks",
                    help="descriptor: wks (default), hks, or shks (scaled HKS)")
     add_spectrum_arguments(p)
@@ -44,8 +44,9 @@ def run(args) -> int:
     if args.variance <= 0:
         raise CommandError(f"--variance must be positive, got {args.variance}")
     output = Path(args.output)
-    if not output.parent.exists():
-        raise CommandError(f"{output}: the folder {output.parent} does not exist")
+    if not output.name.endswith(".npz"):  # numpy's rule, which this command always followed
+        output = output.with_name(output.name + ".npz")
+    output = output_path(output, "-o", inputs=args.meshes)
     _, spectra = load_spectra(args.meshes, args.k, args.laplacian, args.solver,
                               cache=not args.no_cache)
     descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance)
@@ -60,10 +61,15 @@ def run(args) -> int:
     else:
         arrays["times"] = descriptors.grid.times
     arrays["kind"] = np.str_(args.kind)
-    try:
-        np.savez(output, **arrays)
-    except OSError as exc:
-        raise CommandError(f"{output}: cannot write ({exc.strerror or exc})") from None
     shapes = ", ".join(f"{n} {arrays[n].shape}" for n in "AB" if n in arrays)
-    print(f"wrote {output}: {shapes}", file=sys.stderr)
+    write_output(output, lambda path: _save(path, arrays), shapes)
     return 0
+
+
+def _save(path: Path, arrays: dict) -> None:
+    import numpy as np
+
+    from ..core.files import atomic_write
+
+    with atomic_write(path, "wb") as handle:
+        np.savez(handle, **arrays)

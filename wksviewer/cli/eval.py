@@ -10,10 +10,8 @@
 
 from __future__ import annotations
 
-import sys
-
-from ._common import CommandError, TextProgress, add_spectrum_arguments, load_spectra, \
-    writable_output
+from ._common import (CommandError, TextProgress, add_spectrum_arguments, load_spectra,
+                      output_path, write_output)
 
 __all__ = ["register", "run"]
 
@@ -56,7 +54,9 @@ def register(sub) -> None:
                    "exact shortest paths on the edge graph, or none")
     p.add_argument("--max-percent", type=float, default=5.0,
                    help="the hit-rate curve runs up to this 100·k/N (default 5)")
-    p.add_argument("--plot", metavar="PNG", help="write the curves as an image")
+    p.add_argument("--plot", metavar="PNG", help="write the curves as an image (.png is added "
+                   "to a name without an extension; .pdf, .svg and the other formats of "
+                   "matplotlib by their extension)")
     p.add_argument("--csv", metavar="CSV", help="write the curves as a table "
                    "(measure, descriptor, k, x, value)")
     add_spectrum_arguments(p)
@@ -66,7 +66,8 @@ def register(sub) -> None:
 def run(args) -> int:
     from ..core.correspondence import Correspondence, GroundTruthError
     from ..core.descriptors import DESCRIPTOR_KINDS
-    from ..core.evaluation import evaluate_pair, parse_references, plot_evaluation, write_csv
+    from ..core.evaluation import (evaluate_pair, parse_references, plot_evaluation, plot_path,
+                                   write_csv)
     from ..core.meshio import load_mesh
 
     kinds = [k.strip().lower() for k in args.descriptors.split(",") if k.strip()]
@@ -88,8 +89,15 @@ def run(args) -> int:
         raise CommandError(f"--margin must be at least 0, got {args.margin}")
     if not args.max_percent > 0:
         raise CommandError(f"--max-percent must be positive, got {args.max_percent}")
-    plot = writable_output(args.plot, "--plot")
-    table = writable_output(args.csv, "--csv")
+    inputs = [args.mesh_a, args.mesh_b, None if args.gt == "identity" else args.gt]
+    plot = None
+    if args.plot is not None:
+        try:
+            plot = plot_path(args.plot)
+        except ValueError as exc:
+            raise CommandError(f"{exc} (--plot)") from None
+    plot = output_path(plot, "--plot", inputs)
+    table = output_path(args.csv, "--csv", inputs, others=[plot])
 
     # read the ground truth before the (slow) spectra, so a bad file fails at once
     mesh_a, mesh_b = load_mesh(args.mesh_a), load_mesh(args.mesh_b)
@@ -119,15 +127,7 @@ def run(args) -> int:
     bar.done()
     print(evaluation.summary())
     if table is not None:
-        try:
-            write_csv(evaluation, table)
-        except OSError as exc:
-            raise CommandError(f"{table}: cannot write ({exc.strerror or exc})") from None
-        print(f"wrote {table}", file=sys.stderr)
+        write_output(table, lambda path: write_csv(evaluation, path))
     if plot is not None:
-        try:
-            plot_evaluation(evaluation, plot)
-        except OSError as exc:
-            raise CommandError(f"{plot}: cannot write ({exc.strerror or exc})") from None
-        print(f"wrote {plot}", file=sys.stderr)
+        write_output(plot, lambda path: plot_evaluation(evaluation, path))
     return 0

@@ -16,7 +16,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ._common import CommandError, TextProgress
+from ._common import CommandError, TextProgress, output_path, write_output
 
 __all__ = ["register", "run", "kinds_text"]
 
@@ -87,11 +87,8 @@ def run(args) -> int:
     if output.suffix.lower() not in MESH_FORMATS:
         what = output.suffix or "a file without an extension"
         raise CommandError(f"{output}: cannot write {what}; use {', '.join(MESH_FORMATS)}")
-    if not output.parent.exists():
-        raise CommandError(f"{output}: the folder {output.parent} does not exist")
-    truth_path = ground_truth_path(output)
-    if Path(args.mesh).resolve() == output.resolve():
-        raise CommandError(f"{output}: would overwrite the source mesh")
+    output = output_path(output, "-o", inputs=[args.mesh])
+    truth_path = output_path(ground_truth_path(output), "-o, its map", inputs=[args.mesh])
 
     mesh = load_mesh(args.mesh)
     for note in mesh.notes:
@@ -102,14 +99,9 @@ def run(args) -> int:
     except PerturbError as exc:
         raise CommandError(str(exc)) from None
     bar.done(result.summary)
-    try:
-        write_mesh(output, result.mesh)
-    except OSError as exc:
-        raise CommandError(f"{output}: cannot write ({exc.strerror or exc})") from None
-    try:
-        write_ground_truth(truth_path, result.ground_truth)
-    except OSError as exc:
-        raise CommandError(f"{truth_path}: cannot write ({exc.strerror or exc})") from None
+    write_output(output, lambda path: write_mesh(path, result.mesh), report=False)
+    write_output(truth_path, lambda path: write_ground_truth(path, result.ground_truth),
+                 report=False)
     mapped = int((result.ground_truth >= 0).sum())
     print(f"wrote {output}: {result.mesh.n_vertices} vertices, {result.mesh.n_faces} faces; "
           f"{truth_path}: {mapped} of {result.mesh.n_vertices} vertices mapped to {args.mesh}",

@@ -9,30 +9,72 @@ from __future__ import annotations
 
 import hashlib
 import json
-import logging
 import os
-import tempfile
+import time
+import warnings
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-__all__ = ["cache_dir", "cache_key", "read_spectrum", "write_spectrum", "CACHE_FORMAT"]
+from .files import TEMPORARY_PREFIX, atomic_write
 
-log = logging.getLogger(__name__)
+__all__ = ["cache_dir", "cache_key", "read_spectrum", "write_spectrum", "remove_stale_temporaries",
+           "CacheWarning", "CACHE_FORMAT", "STALE_AFTER"]
 
 #: Bump when the meaning of a cached file changes.
 CACHE_FORMAT = 2
+#: A temporary file in the cache older than this (seconds) is the remains of a killed write.
+STALE_AFTER = 3600.0
+
+_swept: set = set()
+
+
+class CacheWarning(UserWarning):
+    """The cache could not be used as it is (a file was unusable, or could not be written);
+    the spectrum is computed anyway."""
 
 
 def cache_dir() -> Path:
-    """Where spectra are cached: ``$WKSVIEWER_CACHE_DIR`` or the user cache directory."""
+    """Where spectra are cached: ``$WKSVIEWER_CACHE_DIR`` (relative to the current folder if it
+    is relative) or the user cache directory (``$XDG_CACHE_HOME/wksviewer/spectra``, by
+    default ``~/.cache/wksviewer/spectra``). A relative ``$XDG_CACHE_HOME`` is ignored, as the
+    XDG rules say, with a :class:`CacheWarning` that says so."""
     env = os.environ.get("WKSVIEWER_CACHE_DIR")
     if env:
-        return Path(env)
+        return Path(env).absolute()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    if xdg and not os.path.isabs(xdg):
+        warnings.warn(CacheWarning(
+            f"XDG_CACHE_HOME={xdg} is not an absolute path, so it is ignored (the XDG rule); "
+            "spectra are cached under ~/.cache"), stacklevel=2)
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("wksviewer")) / "spectra"
+
+
+def remove_stale_temporaries(folder: Path, older_than: float = STALE_AFTER) -> list[Path]:
+    """Delete the temporary files a killed write left in ``folder`` (``.tmp-*`` older than
+    ``older_than`` seconds; a younger one may belong to a write still running). Once per
+    folder and process. Returns the paths removed."""
+    folder = Path(folder)
+    if folder in _swept:
+        return []
+    _swept.add(folder)
+    removed = []
+    now = time.time()
+    try:
+        candidates = list(folder.glob(TEMPORARY_PREFIX + "*"))
+    except OSError:
+        return removed
+    for path in candidates:
+        try:
+            if path.is_file() and now - path.stat().st_mtime > older_than:
+                path.unlink()
+                removed.append(path)
+        except OSError:
+            continue
+    return removed
 
 
 def cache_key(mesh_hash: str, k: int, laplacian: str, solver: str,
@@ -46,12 +88,17 @@ def cache_key(mesh_hash: str, k: int, laplacian: str, solver: str,
 
 def read_spectrum(path: Path, key: str, mesh_hash: str, n_vertices: int) -> Optional[dict]:
     """The fields of a cached :class:`~wksviewer.core.spectrum.Spectrum` (all but
-    ``mesh_hash``), or None when the file is absent or unusable (it is then logged and
-    recomputed, never trusted)."""
+    ``mesh_hash``), or None when the file is absent or unusable (a :class:`CacheWarning`
+    says so; it is recomputed, never trusted)."""
     if not path.exists():
         return None
     try:
-        with np.load(path, allow_pickle=False) as data:
+        archive = np.load(path, allow_pickle=False)
+    except Exception:  # noqa: BLE001 - numpy raises many kinds for a file that is no archive
+        _unusable(path, "not an .npz archive")
+        return None
+    try:
+        with archive as data:
             if str(data["key"]) != key or str(data["mesh_hash"]) != mesh_hash:
                 raise ValueError("key mismatch")
             evals = np.array(data["evals"], np.float64)
@@ -69,28 +116,29 @@ def read_spectrum(path: Path, key: str, mesh_hash: str, n_vertices: int) -> Opti
                     laplacian=str(meta["laplacian"]),
                     laplacian_reason=str(meta["laplacian_reason"]), solver=str(meta["solver"]),
                     area=float(meta["area"]))
-    except Exception as exc:  # a corrupt or foreign file is never trusted, only replaced
-        log.warning("ignoring unusable spectrum cache %s (%s)", path, exc)
+    except Exception as exc:  # noqa: BLE001 - a corrupt or foreign file is never trusted
+        _unusable(path, str(exc).strip().splitlines()[0] if str(exc).strip()
+                  else type(exc).__name__)
         return None
+
+
+def _unusable(path: Path, reason: str) -> None:
+    warnings.warn(CacheWarning(f"ignoring unusable spectrum cache {path} ({reason}); computing "
+                               "the spectrum again"), stacklevel=4)
 
 
 def write_spectrum(path: Path, key: str, spectrum) -> None:
     """Write a spectrum to ``path`` atomically (a temporary file beside it, then a rename);
-    a folder that cannot be written is logged, not raised."""
+    a folder that cannot be written gives a :class:`CacheWarning`, not an error."""
     meta = json.dumps({"n_components": spectrum.n_components, "laplacian": spectrum.laplacian,
                        "laplacian_reason": spectrum.laplacian_reason, "solver": spectrum.solver,
                        "area": spectrum.area})
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-        try:
-            with os.fdopen(handle, "wb") as out:
-                np.savez(out, key=np.str_(key), mesh_hash=np.str_(spectrum.mesh_hash),
-                         evals=spectrum.evals, evecs=spectrum.evecs, mass=spectrum.mass,
-                         meta=np.str_(meta))
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+        with atomic_write(path, "wb") as out:
+            np.savez(out, key=np.str_(key), mesh_hash=np.str_(spectrum.mesh_hash),
+                     evals=spectrum.evals, evecs=spectrum.evecs, mass=spectrum.mass,
+                     meta=np.str_(meta))
     except OSError as exc:  # a read-only or full cache folder must not break the computation
-        log.warning("could not write spectrum cache %s (%s)", path, exc)
+        warnings.warn(CacheWarning(f"could not write spectrum cache {path} "
+                                   f"({exc.strerror or exc})"), stacklevel=3)

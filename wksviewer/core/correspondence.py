@@ -13,6 +13,7 @@ from typing import Optional
 
 import numpy as np
 
+from .files import atomic_write
 from .mesh import MeshError
 
 __all__ = ["Correspondence", "GroundTruthError", "read_ground_truth", "write_ground_truth",
@@ -90,12 +91,14 @@ def ground_truth_path(mesh_path) -> Path:
 
 
 def write_ground_truth(path, ground_truth: np.ndarray) -> None:
-    """Write a map as text, one source index (or −1) per line, in the new mesh's vertex order."""
+    """Write a map as text, one source index (or −1) per line, in the new mesh's vertex order
+    (atomically: :func:`~wksviewer.core.files.atomic_write`)."""
     ground_truth = np.asarray(ground_truth)
     if ground_truth.ndim != 1 or not np.issubdtype(ground_truth.dtype, np.integer):
         raise ValueError(f"a ground-truth map is a (n,) integer array, got {ground_truth.dtype} "
                          f"{ground_truth.shape}")
-    Path(path).write_text("".join(f"{int(i)}\n" for i in ground_truth))
+    with atomic_write(path, "w", encoding="ascii", newline="\n") as out:
+        out.write("".join(f"{int(i)}\n" for i in ground_truth))
 
 
 def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> np.ndarray:

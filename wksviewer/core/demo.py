@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .mesh import Mesh, unique_edges
-from .meshio import load_mesh
+from .meshio import load_mesh, write_mesh
 
 __all__ = ["demo_files", "make_demo_pair", "make_rest_mesh", "write_ply", "DEMO_NAMES"]
 
@@ -560,20 +560,10 @@ def make_demo_pair() -> tuple[Mesh, Mesh]:
 
 # ---------------------------------------------------------------------------- files
 
-def write_ply(path, mesh: Mesh) -> None:
-    """Binary little-endian PLY, float32 coordinates, vertex order kept."""
-    vertices = np.ascontiguousarray(mesh.vertices, dtype="<f4")
-    faces = np.empty(mesh.n_faces, dtype=[("n", "u1"), ("v", "<i4", (3,))])
-    faces["n"] = 3
-    faces["v"] = mesh.faces
-    header = ("ply\nformat binary_little_endian 1.0\ncomment wksviewer demo (wksviewer.core.demo)\n"
-              f"element vertex {mesh.n_vertices}\nproperty float x\nproperty float y\n"
-              f"property float z\nelement face {mesh.n_faces}\n"
-              "property list uchar int vertex_indices\nend_header\n")
-    with open(path, "wb") as out:
-        out.write(header.encode("ascii"))
-        out.write(vertices.tobytes())
-        out.write(faces.tobytes())
+def write_ply(path, mesh: Mesh) -> Path:
+    """The demo's file format: binary little-endian PLY, float32 coordinates, vertex order kept
+    (:func:`~wksviewer.core.meshio.write_mesh`)."""
+    return write_mesh(path, mesh, float32=True, comment="wksviewer demo (wksviewer.core.demo)")
 
 
 def write_demo(folder) -> tuple[Path, Path]:

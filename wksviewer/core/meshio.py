@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .files import atomic_write
 from .mesh import Mesh, MeshError, mesh_from_arrays
 
 __all__ = ["load_mesh", "write_mesh", "MESH_FORMATS"]
@@ -141,17 +142,29 @@ def _load_with_trimesh(path: Path, label: str, name: str, suffix: str) -> Mesh:
     return mesh_from_arrays(vertices, faces, name=name, source=label, notes=tuple(notes))
 
 
-#: Formats :func:`write_mesh` writes, all re-read by :func:`~wksviewer.core.mesh.load_mesh` to
+#: Formats :func:`write_mesh` writes, all re-read by :func:`load_mesh` to
 #: the same float64 arrays in the same vertex order.
 MESH_FORMATS = (".ply", ".obj", ".off")
 
 
-def write_mesh(path, mesh: Mesh) -> None:
+def write_mesh(path, mesh: Mesh, *, float32: bool = False,
+               comment: str = "written by wksviewer") -> Path:
     """Write a mesh so that it re-loads to exactly the same arrays, in the same vertex order.
 
     PLY is binary little-endian with double coordinates (trimesh's exporter writes float32,
     which would move every vertex by up to 1e-7 relative); OBJ and OFF are text with 17
-    significant digits.
+    significant digits. The file is written atomically (:func:`~wksviewer.core.files.atomic_write`).
+
+    Parameters
+    ----------
+    float32 : bool
+        PLY only: float coordinates, for vertices that are float32 values already (the demo).
+    comment : str
+        One line put in the file's header (PLY, OBJ).
+
+    Returns
+    -------
+    Path
 
     Raises
     ------
@@ -167,25 +180,28 @@ def write_mesh(path, mesh: Mesh) -> None:
                          f"use one of {', '.join(MESH_FORMATS)}")
     vertices, faces = mesh.vertices, mesh.faces
     if suffix == ".ply":
-        header = ("ply\nformat binary_little_endian 1.0\ncomment written by wksviewer\n"
-                  f"element vertex {len(vertices)}\nproperty double x\nproperty double y\n"
-                  f"property double z\nelement face {len(faces)}\n"
+        kind, dtype = ("float", "<f4") if float32 else ("double", "<f8")
+        header = (f"ply\nformat binary_little_endian 1.0\ncomment {comment}\n"
+                  f"element vertex {len(vertices)}\nproperty {kind} x\nproperty {kind} y\n"
+                  f"property {kind} z\nelement face {len(faces)}\n"
                   "property list uchar int vertex_indices\nend_header\n")
         records = np.empty(len(faces), dtype=[("count", "u1"), ("corners", "<i4", (3,))])
         records["count"] = 3
         records["corners"] = faces
-        with open(path, "wb") as out:
+        with atomic_write(path, "wb") as out:
             out.write(header.encode("ascii"))
-            out.write(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
+            out.write(np.ascontiguousarray(vertices, dtype=dtype).tobytes())
             out.write(records.tobytes())
-        return
+        return path
     lines = []
     if suffix == ".off":
         lines.append(f"OFF\n{len(vertices)} {len(faces)} 0\n")
         lines.extend(f"{x!r} {y!r} {z!r}\n" for x, y, z in vertices.tolist())
         lines.extend(f"3 {a} {b} {c}\n" for a, b, c in faces.tolist())
     else:
-        lines.append("# written by wksviewer\n")
+        lines.append(f"# {comment}\n")
         lines.extend(f"v {x!r} {y!r} {z!r}\n" for x, y, z in vertices.tolist())
         lines.extend(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces.tolist())
-    path.write_text("".join(lines))
+    with atomic_write(path, "w", encoding="utf-8", newline="\n") as out:
+        out.write("".join(lines))
+    return path

@@ -14,7 +14,7 @@ from typing import Optional
 
 import numpy as np
 
-from .cache import cache_dir, cache_key, read_spectrum, write_spectrum
+from .cache import cache_dir, cache_key, read_spectrum, remove_stale_temporaries, write_spectrum
 from .eigen import solve_lowest
 from .laplacian import build_operators
 from .mesh import Mesh
@@ -101,7 +101,8 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     solver : str
         See :func:`wksviewer.core.eigen.solve_lowest`.
     cache : bool or path
-        ``True`` uses :func:`~wksviewer.core.cache.cache_dir`, a path uses that folder, ``False`` disables it.
+        ``True`` uses :func:`~wksviewer.core.cache.cache_dir`, a path uses that folder,
+        ``False`` disables it.
     progress : callable(fraction, message), optional
     cancel : callable() -> bool, optional
         Checked often; a True makes the call raise :class:`~wksviewer.core.progress.Cancelled`.
@@ -111,6 +112,7 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     folder = None
     if cache:
         folder = cache_dir() if cache is True else Path(cache)
+        remove_stale_temporaries(folder)
         key = cache_key(mesh.hash, k, laplacian, solver, ZERO_TOLERANCE)
         path = folder / f"{key}.npz"
         cached = read_spectrum(path, key, mesh.hash, mesh.n_vertices)

@@ -13,11 +13,13 @@ from .metrics import (NOISE_LEVEL, PRINCETON_THRESHOLD, PRINCETON_THRESHOLDS,
 from .pipeline import evaluate_pair
 from .ranks import match_ranks
 from .references import FPS_SPACES, ReferenceSpec, choose_references, parse_references
-from .report import SUMMARY_PERCENTS, Evaluation, plot_evaluation, summary_table, write_csv
+from .report import (SUMMARY_PERCENTS, Evaluation, plot_evaluation, plot_formats, plot_path,
+                     summary_table, write_csv)
 
 __all__ = ["ReferenceSpec", "parse_references", "choose_references", "match_ranks",
            "hit_rate_curve", "hit_rate_at", "princeton_curve", "geodesic_errors",
            "DescriptorEvaluation", "Evaluation", "evaluate_pair", "standard_error",
            "PairedComparison", "compare_paired", "FPS_SPACES", "write_csv", "plot_evaluation",
+           "plot_formats", "plot_path",
            "summary_table", "SUMMARY_PERCENTS", "PRINCETON_THRESHOLD", "PRINCETON_THRESHOLDS",
            "NOISE_LEVEL"]

@@ -6,14 +6,17 @@ from __future__ import annotations
 import csv
 import textwrap
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
+from ..files import atomic_write
 from .metrics import (PRINCETON_THRESHOLD, PRINCETON_THRESHOLDS, DescriptorEvaluation,
                       PairedComparison, compare_paired, princeton_curve)
 
-__all__ = ["Evaluation", "summary_table", "write_csv", "plot_evaluation", "SUMMARY_PERCENTS"]
+__all__ = ["Evaluation", "summary_table", "write_csv", "plot_evaluation", "plot_formats",
+           "plot_path", "SUMMARY_PERCENTS"]
 
 #: Hit rates the summary reports, in per cent of N_B.
 SUMMARY_PERCENTS = (0.5, 1.0, 2.0)
@@ -89,7 +92,7 @@ def write_csv(evaluation: Evaluation, path) -> None:
     feature points, with ``fps_space="union"`` only) or ``princeton`` (x = error threshold at
     unit area, k empty, value = share 0..1).
     """
-    with open(path, "w", newline="") as out:
+    with atomic_write(path, "w", newline="", encoding="utf-8") as out:
         writer = csv.writer(out)
         writer.writerow(["measure", "descriptor", "k", "x", "value"])
         for r in evaluation.results:
@@ -110,8 +113,9 @@ def write_csv(evaluation: Evaluation, path) -> None:
 _COLORS = {"wks": "#d62728", "hks": "#1f77b4", "shks": "#2ca02c"}
 
 
-def plot_evaluation(evaluation: Evaluation, path, title: Optional[str] = None) -> None:
-    """Save the hit-rate curve (Fig. 8) and, when computed, the geodesic error curve."""
+def plot_evaluation(evaluation: Evaluation, path, title: Optional[str] = None) -> Path:
+    """Save the hit-rate curve (Fig. 8) and, when computed, the geodesic error curve; returns
+    the path written (:func:`plot_path`: ``.png`` added to a name without an extension)."""
     # a bare Figure renders with Agg and leaves pyplot's (the app's) backend alone
     from matplotlib.figure import Figure
 
@@ -155,4 +159,32 @@ def plot_evaluation(evaluation: Evaluation, path, title: Optional[str] = None) -
         right.legend(loc="lower right")
     figure.suptitle(title or f"{evaluation.name_a} → {evaluation.name_b}")
     figure.tight_layout()
-    figure.savefig(path)
+    path = plot_path(path)
+    with atomic_write(path, "wb") as out:
+        figure.savefig(out, format=path.suffix[1:].lower())
+    return path
+
+
+def plot_formats() -> tuple[str, ...]:
+    """File extensions :func:`plot_evaluation` can write (matplotlib's), without the dot."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
+
+
+def plot_path(path) -> Path:
+    """Where :func:`plot_evaluation` writes: ``path``, with ``.png`` added when it has no
+    extension (as matplotlib does).
+
+    Raises
+    ------
+    ValueError
+        An extension matplotlib cannot write.
+    """
+    path = Path(path)
+    if not path.suffix:
+        return path.with_name(path.name + ".png")
+    if path.suffix[1:].lower() not in plot_formats():
+        raise ValueError(f"{path}: cannot write a {path.suffix} image; use one of "
+                         f"{', '.join('.' + f for f in plot_formats())}")
+    return path
