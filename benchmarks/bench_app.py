@@ -116,7 +116,7 @@ def main(argv=None) -> int:
 
     from qtpy.QtWidgets import QApplication
 
-    from wksviewer.app.state import Session
+    from wksviewer.app.session import Session
     from wksviewer.app.workers import ThreadJob, spectrum_job
     from wksviewer.core import compute_spectrum
 

@@ -94,14 +94,24 @@ def test_the_graph_sees_the_imports_it_must():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-#: The one cycle the app had when this test was written (``docks.py`` names ``window.py`` for its
-#: type hints); its restructure removes it, and then this list must be emptied: the test
-#: fails as soon as the list and the package disagree.
-KNOWN_CYCLES = [["wksviewer.app.docks", "wksviewer.app.window"]]
-
-
 def test_no_import_cycles_anywhere_in_the_package():
-    assert _cycles(import_graph()) == KNOWN_CYCLES
+    assert _cycles(import_graph()) == []
+
+
+def _is_dock(name: str) -> bool:
+    """A dock module: ``wksviewer.app.docks.<name>``, not the package or a ``_helper``."""
+    prefix = "wksviewer.app.docks."
+    return name.startswith(prefix) and not name[len(prefix):].startswith("_")
+
+
+def test_no_dock_imports_another_dock():
+    graph = import_graph()
+    docks = sorted(name for name in graph if _is_dock(name))
+    assert {name.rpartition(".")[2] for name in docks} >= {
+        "steer", "pick", "match", "perturb", "signature", "fields", "spectrum"}
+    for name in docks:
+        others = sorted(t for t in graph[name] if _is_dock(t))
+        assert not others, f"{name} imports the dock module(s) {others}"
 
 
 def test_the_core_imports_nothing_from_the_app_or_the_command_line():
@@ -118,9 +128,13 @@ def test_the_command_modules_never_import_the_parser_module():
             assert "wksviewer.cli" not in targets, name
 
 
+#: Modules whose source names no GUI module: the core, the app's model and its figures.
+NO_GUI = ("wksviewer.core", "wksviewer.app.session", "wksviewer.app.plots")
+
+
 def test_core_source_names_no_gui_module():
     for name, path in _module_names().items():
-        if not name.startswith("wksviewer.core"):
+        if not (name in NO_GUI or name.startswith(tuple(p + "." for p in NO_GUI))):
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             roots = []

@@ -142,3 +142,59 @@ def settle(qtbot, window, ms=60):
     qtbot.wait(ms)
     window.scene.render()
     time.sleep(0)
+
+
+# ---------------------------------------------------------------- the teaching docks' window
+
+#: Eigenpairs of the teaching shapes.
+K = 30
+
+
+def teaching_docks():
+    """The viewer's docks and the three teaching docks."""
+    from wksviewer.app.docks import VIEWER_DOCKS, FieldsDock, SignatureDock, SpectrumDock
+
+    return [*VIEWER_DOCKS, FieldsDock, SpectrumDock, SignatureDock]
+
+
+@pytest.fixture(scope="session")
+def shapes():
+    """A 162-vertex sphere and ellipsoid with the same vertex order, and their spectra."""
+    from wksviewer.core import shapes as made
+
+    meshes = [made.sphere(2), made.ellipsoid(subdivisions=2)]
+    spectra = [compute_spectrum(m, K, cache=False) for m in meshes]
+    return meshes, spectra
+
+
+@pytest.fixture
+def window(make_window, shapes, qtbot):
+    """A window with the teaching docks holding both shapes with their spectra (handed over
+    as the spectrum job would); ``make_window`` closes it and checks that no plotter is left."""
+    w = make_window(docks=teaching_docks())
+    meshes, spectra = shapes
+    for slot, mesh in enumerate(meshes):
+        w.session.set_mesh(slot, mesh, None)
+    for slot, spectrum in enumerate(spectra):
+        w.session.set_spectrum(slot, spectrum)
+    fields = dock(w, "teaching-fields")
+    # the Fields dock draws only on screen; the docks are arranged once the window shows
+    qtbot.waitUntil(lambda: getattr(w, "docks_arranged", False), timeout=5000)
+    qtbot.waitUntil(lambda: fields._on_screen() and not fields._stale, timeout=5000)
+    return w
+
+
+def dock(window, name):
+    """The window's dock called ``name``."""
+    return next(d for d in window.docks if d.objectName() == name)
+
+
+def steer(window):
+    return dock(window, "steer")
+
+
+def core_descriptors(shapes, kind="wks", variance=7.0):
+    """The core's float64 descriptors of the teaching shapes."""
+    from wksviewer.core import compute_descriptors
+
+    return compute_descriptors(shapes[1], kind, n_energies=100, variance=variance)

@@ -8,9 +8,11 @@ from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
 from qtpy.QtGui import QDropEvent, QImage
 
 from wksviewer.app import workers
+from wksviewer.app.docks import VIEWER_DOCKS
 from wksviewer.core import compute_descriptors
 
-from .conftest import click_vertex, display_point, settle, visible_vertex, wait_ready
+from .conftest import (click_vertex, display_point, dock, settle, steer, visible_vertex,
+                       wait_ready)
 
 pytestmark = pytest.mark.gui
 
@@ -19,7 +21,7 @@ pytestmark = pytest.mark.gui
 def make_window(make_window):
     """The viewer alone: the panels of other modules test themselves (and cost seconds)."""
     def make(**kwargs):
-        kwargs.setdefault("dock_factories", [])
+        kwargs.setdefault("docks", VIEWER_DOCKS)
         return make_window(**kwargs)
 
     return make
@@ -74,8 +76,8 @@ def test_click_picks_the_vertex_and_colors_both_meshes(two, qtbot, spectra):
     expected = np.array([display_point(window.scene.renderers[1], target[i])
                          for i in window.scene.line_targets])
     np.testing.assert_allclose(window.scene.line_end_points(), expected, atol=1.0)
-    assert "vertex " + str(vertex) in window.info_label.text()
-    assert "True correspondent" in window.info_label.text()  # same vertex count: identity
+    assert "vertex " + str(vertex) in dock(window, "pick").info_label.text()
+    assert "True correspondent" in dock(window, "pick").info_label.text()  # same vertex count: identity
 
     # a second pick adds no actor, and a drag picks nothing
     other = visible_vertex(window, 1)
@@ -103,7 +105,7 @@ def test_sliders_recompute_only_what_they_change(two, qtbot):
     window.session.set_pick(0, 5)
     counts = dict(window.session.counts)
 
-    window.sigma_slider.setValue(3)  # σ: new descriptors, same spectra
+    steer(window).sigma_slider.setValue(3)  # σ: new descriptors, same spectra
     qtbot.waitUntil(lambda: window.session.counts["descriptors"] == counts["descriptors"] + 1,
                     timeout=5000)
     assert window.session.parameters.variance == 3.0
@@ -111,7 +113,7 @@ def test_sliders_recompute_only_what_they_change(two, qtbot):
     counts = dict(window.session.counts)
 
     axis = window.session.descriptors.axis
-    window.band_slider.setValue((float(axis[20]), float(axis[60])))  # band: distances only
+    steer(window).band_slider.setValue((float(axis[20]), float(axis[60])))  # band: distances only
     qtbot.waitUntil(lambda: window.session.parameters.band is not None, timeout=5000)
     qtbot.wait(100)
     assert window.session.counts["descriptors"] == counts["descriptors"]
@@ -124,14 +126,14 @@ def test_sliders_recompute_only_what_they_change(two, qtbot):
 
     # dragging: many values in a burst, throttled, and the last one wins
     for value in (10, 20, 30, 40, 12):
-        window.k_slider.setValue(value)
+        steer(window).k_slider.setValue(value)
     qtbot.waitUntil(lambda: window.session.parameters.n_matches == 12, timeout=5000)
     settle(qtbot, window)
     assert window.scene.lines.GetNumberOfCells() == 12
     assert window.session.counts["descriptors"] == counts["descriptors"]
 
-    window.colormap_box.setCurrentText("viridis")
-    window.scale_box.setCurrentIndex(1)
+    steer(window).colormap_box.setCurrentText("viridis")
+    steer(window).scale_box.setCurrentIndex(1)
     assert window.scene.colormap == "viridis" and not window.scene.log_scale
     assert window.session.counts["descriptors"] == counts["descriptors"]
 
@@ -139,11 +141,11 @@ def test_sliders_recompute_only_what_they_change(two, qtbot):
 def test_descriptor_kinds_switch(two, qtbot):
     window = two
     window.session.set_pick(0, 8)
-    window.kind_box.setCurrentIndex(1)  # HKS
+    steer(window).kind_box.setCurrentIndex(1)  # HKS
     assert window.session.parameters.kind == "hks"
     assert window.session.descriptors.metric == "l2"
-    assert "Time band" in window.band_label.text()
-    assert not window.sigma_slider.isEnabled()
+    assert "Time band" in steer(window).band_label.text()
+    assert not steer(window).sigma_slider.isEnabled()
     assert window.session.distances[1] is not None
 
 
@@ -252,7 +254,7 @@ def test_correspondence_file_marks_the_true_match(two, qtbot, tmp_path):
     poly, actor = window.scene.true_markers[1]
     assert actor.GetVisibility()
     np.testing.assert_allclose(poly.points[0], window.session.slots[1].mesh.vertices[41])
-    assert "(file)" in window.info_label.text()
+    assert "(file)" in dock(window, "pick").info_label.text()
     window.session.set_pick(1, 7)
     settle(qtbot, window)
     assert window.session.true_correspondent() is None
@@ -327,7 +329,7 @@ def test_extension_docks_are_added_and_listed(make_window):
     def broken(window):
         raise RuntimeError("no luck")
 
-    window = make_window(dock_factories=[good, broken])
+    window = make_window(docks=[*VIEWER_DOCKS, good, broken])
     assert [d.objectName() for d in window.docks] == ["steer", "pick", "extra"]
     action = next(a for a in window.view_menu.actions() if a.text() == "Extra")
     action.trigger()  # hide it
@@ -347,7 +349,7 @@ def test_run_app_opens_the_command_line_files(qtbot, meshes, monkeypatch, tmp_pa
     class Recorded(original):
         def __init__(self, **kwargs):
             kwargs.setdefault("settings", QSettings(str(tmp_path / "s.ini"), QSettings.IniFormat))
-            kwargs.setdefault("dock_factories", [])
+            kwargs.setdefault("docks", VIEWER_DOCKS)
             super().__init__(**kwargs)
             made.append(self)
 
@@ -395,11 +397,11 @@ def test_run_app_without_a_display_says_so(monkeypatch, capsys):
 def test_eigenpairs_fewer_truncate_more_recompute(two, qtbot):
     window = two
     spectra = window.session.counts["spectra"]
-    window.eigenpairs_box.setValue(60)
+    steer(window).eigenpairs_box.setValue(60)
     assert not window.jobs  # fewer eigenpairs: the spectrum there is truncated
     assert all(slot.spectrum.k == 60 for slot in window.session.slots)
     assert window.session.counts["spectra"] == spectra
-    window.eigenpairs_box.setValue(320)  # more than were computed: new spectra, in the background
+    steer(window).eigenpairs_box.setValue(320)  # more than were computed: new spectra, in the background
     assert window.jobs and window.cancel_button.isVisible()
     qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
     assert all(slot.spectrum.k == 320 for slot in window.session.slots)

@@ -1,33 +1,28 @@
-"""The main window: two viewports, the Steer and Pick docks, menus, and a status bar with
-progress and Cancel.
+"""The main window: two viewports, the docks, menus, recent files, screenshots, and a status
+bar with progress and Cancel.
 
-The window is the controller: it turns user actions into :class:`~.state.Session` calls and
-background jobs (:mod:`.workers`), and session events into scene and widget updates. It holds
-no numerics.
+The window is the controller: it turns user actions into :class:`~.session.Session` calls and
+background jobs (:mod:`.workers`), and session events into scene updates. It holds no
+numerics. Docks (:mod:`.docks`) use only the :class:`~.docks.DockHost` API it implements.
 """
 
 from __future__ import annotations
 
-import importlib
 import logging
-import pkgutil
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 from qtpy.QtCore import QPoint, QSettings, Qt, QTimer
 from qtpy.QtGui import QAction, QImage, QKeySequence, QPainter, QPixmap
-from qtpy.QtWidgets import (QCheckBox, QComboBox, QDockWidget, QFileDialog, QFormLayout,
-                            QHBoxLayout, QLabel, QMainWindow, QMenu, QMessageBox, QProgressBar,
-                            QPushButton, QSpinBox, QVBoxLayout, QWidget)
+from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMainWindow, QMenu,
+                            QMessageBox, QProgressBar, QPushButton, QVBoxLayout, QWidget)
 from pyvistaqt import QtInteractor
-from superqt import QDoubleRangeSlider, QLabeledSlider
-from superqt.utils import qthrottled
 
-from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
-from .docks import DOCK_FACTORIES
-from .scene import Scene
-from .state import (COLORMAPS, SLOT_NAMES, GroundTruthError, Session, load_correspondence)
+from .docks import DOCKS
+from .examples import install_examples_menu
+from .scene.viewer import Scene
+from .session import SLOT_NAMES, GroundTruthError, Session, load_correspondence
 from .workers import Job, load_job, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER", "RECENT_LIMIT"]
@@ -36,9 +31,11 @@ log = logging.getLogger(__name__)
 
 MESH_FILTER = "Meshes (*.obj *.ply *.off *.stl *.glb *.gltf);;All files (*)"
 RECENT_LIMIT = 8
-#: Throttle of the slider slots (ms): σ recomputes descriptors, band and k only distances.
-SIGMA_THROTTLE_MS = 150
-DISTANCE_THROTTLE_MS = 40
+#: Where a dock's ``area`` puts it.
+_AREAS = {"left": Qt.LeftDockWidgetArea, "right": Qt.RightDockWidgetArea,
+          "bottom": Qt.BottomDockWidgetArea, "top": Qt.TopDockWidgetArea}
+#: The height the bottom row of docks gets.
+BOTTOM_DOCK_HEIGHT = 340
 
 
 class Viewports(QtInteractor):
@@ -74,13 +71,21 @@ class MainWindow(QMainWindow):
     session : Session, optional
     settings : QSettings, optional
         Where File → Recent is kept (the user's settings by default).
-    dock_factories : list of callables, optional
-        The extra docks to add; by default every module of :mod:`wksviewer.app.panels` is
-        imported and :data:`~.docks.DOCK_FACTORIES` is used.
+    docks : sequence of callables, optional
+        What to add as docks, in order: each is called with this window (the
+        :class:`~.docks.DockHost`) and returns a ``QDockWidget``, usually a
+        :class:`~.docks.Dock` class. By default :data:`~.docks.DOCKS`. One that raises is
+        reported in the status bar and skipped.
+
+    Notes
+    -----
+    What a dock may call is :class:`~.docks.DockHost`: :attr:`session`, :meth:`run_job`,
+    :meth:`show_error`, :meth:`show_message`, :meth:`open_file`, :meth:`start_spectrum` and
+    :meth:`view_direction`. Everything else here is the window's own.
     """
 
     def __init__(self, session: Optional[Session] = None, settings: Optional[QSettings] = None,
-                 dock_factories=None):
+                 docks=None):
         super().__init__()
         self.setWindowTitle("wksviewer")
         self.resize(1400, 820)
@@ -90,7 +95,6 @@ class MainWindow(QMainWindow):
         self.jobs: list[Job] = []
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
-        self._updating_widgets = False
         self._render_timer = QTimer(self, singleShot=True, interval=0)
         self._render_timer.timeout.connect(self._render_now)
         self._menus: dict[str, QMenu] = {}
@@ -101,14 +105,12 @@ class MainWindow(QMainWindow):
         self._build_status_bar()
         self._build_actions()
         self._build_menus()
+        self.examples_menu = install_examples_menu(self)
         self.docks: list[QDockWidget] = []
-        self._add_dock(self._make_steer_dock())
-        self._add_dock(self._make_pick_dock())
-        self._add_extension_docks(dock_factories)
+        self._add_docks(DOCKS if docks is None else docks)
         self._connect_session()
         self._update_titles()
-        self._update_info()
-        self._sync_widgets()
+        self._sync_actions()
 
     # ================================================================ building
 
@@ -221,172 +223,50 @@ class MainWindow(QMainWindow):
             self._menus[key] = menu
         return self._menus[key]
 
-    def _add_dock(self, dock: QDockWidget) -> None:
-        area = {"left": Qt.LeftDockWidgetArea, "bottom": Qt.BottomDockWidgetArea,
-                "top": Qt.TopDockWidgetArea}.get(str(dock.property("dock_area") or "right"),
-                                                 Qt.RightDockWidgetArea)
-        self.addDockWidget(area, dock)
-        self.view_menu.addAction(dock.toggleViewAction())
-        self.docks.append(dock)
-
-    def _add_extension_docks(self, factories=None) -> None:
-        """Import the modules of :mod:`wksviewer.app.panels` (they register factories), then
-        add every dock of :data:`~.docks.DOCK_FACTORIES` (or of ``factories``)."""
+    def _add_docks(self, factories) -> None:
         problems = []
-        if factories is None:
-            from . import panels
-
-            for info in pkgutil.iter_modules(panels.__path__):
-                try:
-                    importlib.import_module(f"{panels.__name__}.{info.name}")
-                except Exception as exc:  # noqa: BLE001 - a broken panel must not stop the app
-                    log.exception("panel module %s failed to import", info.name)
-                    problems.append(f"{info.name}: {exc}")
-            factories = DOCK_FACTORIES
-        for factory in list(factories):
+        for factory in factories:
             try:
                 dock = factory(self)
-            except Exception as exc:  # noqa: BLE001
-                log.exception("dock factory %r failed", factory)
+            except Exception as exc:  # noqa: BLE001 - a broken dock must not stop the app
+                log.exception("dock %r failed", factory)
                 problems.append(f"{getattr(factory, '__name__', factory)}: {exc}")
                 continue
-            self._add_dock(dock)
+            self.addDockWidget(_AREAS.get(getattr(dock, "area", "right"),
+                                          Qt.RightDockWidgetArea), dock)
+            self.view_menu.addAction(dock.toggleViewAction())
+            self.docks.append(dock)
         if problems:
-            self.statusBar().showMessage("Some panels could not be added: " + "; ".join(problems))
+            self.statusBar().showMessage("Some docks could not be added: " + "; ".join(problems))
+        # once the window is laid out: tabs, and the bottom row's sizes
+        QTimer.singleShot(0, self._arrange_docks)
 
-    # ---------------------------------------------------------------- Steer dock
+    def _arrange_docks(self) -> None:
+        """Tab each dock that asks for it with the dock before it in its area (the one that
+        says ``front`` in front); the bottom row shares the width and gets its height."""
+        before: dict[str, QDockWidget] = {}
+        untabbed: list[QDockWidget] = []
+        for dock in self.docks:
+            area = getattr(dock, "area", "right")
+            if getattr(dock, "tabify", False) and area in before:
+                self.tabifyDockWidget(before[area], dock)
+                group = [d for d in self.tabifiedDockWidgets(dock)] + [dock]
+                front = next((d for d in group if getattr(d, "front", False)), None)
+                if front is not None:
+                    front.raise_()
+            else:
+                untabbed.append(dock)
+                before[area] = dock
+        bottom = [d for d in untabbed if getattr(d, "area", "") == "bottom"]
+        if bottom:
+            width = max(self.width(), 800)
+            self.resizeDocks(bottom, [width // len(bottom)] * len(bottom), Qt.Horizontal)
+            self.resizeDocks(bottom, [BOTTOM_DOCK_HEIGHT] * len(bottom), Qt.Vertical)
+        self.docks_arranged = True
 
-    def _make_steer_dock(self) -> QDockWidget:
-        dock = QDockWidget("Steer", self)
-        dock.setObjectName("steer")
-        body = QWidget(dock)
-        form = QFormLayout(body)
-        p = self.session.parameters
-
-        self.kind_box = QComboBox(body)
-        for kind in DESCRIPTOR_KINDS:
-            self.kind_box.addItem(DESCRIPTOR_NAMES[kind], kind)
-        self.kind_box.setToolTip("WKS: eq. (10), distance eq. (11). HKS: eqs. (2–3), L2 distance.")
-        self.kind_box.currentIndexChanged.connect(
-            lambda _: self._set(kind=self.kind_box.currentData(), band=None))
-        form.addRow("Descriptor", self.kind_box)
-
-        self.band_label = QLabel("Energy band (log E)", body)
-        self.band_slider = QDoubleRangeSlider(Qt.Horizontal, body)
-        self.band_slider.setToolTip("The energies (or times) eq. (11) sums over")
-        self.band_value = QLabel(body)
-        self.band_slider.valueChanged.connect(self._show_band)
-        self._throttled_band = qthrottled(self._apply_band, timeout=DISTANCE_THROTTLE_MS,
-                                          parent=self)
-        self.band_slider.valueChanged.connect(self._on_band_moved)
-        form.addRow(self.band_label)
-        form.addRow(self.band_slider)
-        form.addRow(self.band_value)
-
-        self.sigma_slider = QLabeledSlider(Qt.Horizontal, body)
-        self.sigma_slider.setRange(1, 20)
-        self.sigma_slider.setValue(int(p.variance))
-        self.sigma_slider.setToolTip("σ of the log-normal energy filters, in multiples of δ "
-                                     "(paper: 7)")
-        self._throttled_sigma = qthrottled(lambda v: self._set(variance=float(v)),
-                                           timeout=SIGMA_THROTTLE_MS, parent=self)
-        self.sigma_slider.valueChanged.connect(self._on_sigma_moved)
-        form.addRow("σ / δ", self.sigma_slider)
-
-        self.k_slider = QLabeledSlider(Qt.Horizontal, body)
-        self.k_slider.setRange(1, 200)
-        self.k_slider.setValue(p.n_matches)
-        self.k_slider.setToolTip("How many best matches get a line")
-        self._throttled_k = qthrottled(lambda v: self._set(n_matches=int(v)),
-                                       timeout=DISTANCE_THROTTLE_MS, parent=self)
-        self.k_slider.valueChanged.connect(self._on_k_moved)
-        form.addRow("Matches k", self.k_slider)
-
-        self.scale_box = QComboBox(body)
-        self.scale_box.addItem("log", True)
-        self.scale_box.addItem("linear", False)
-        self.scale_box.currentIndexChanged.connect(
-            lambda _: self._set(log_scale=self.scale_box.currentData()))
-        form.addRow("Color scale", self.scale_box)
-
-        self.colormap_box = QComboBox(body)
-        for name in COLORMAPS:
-            self.colormap_box.addItem(name)
-        self.colormap_box.currentTextChanged.connect(lambda name: self._set(colormap=name))
-        form.addRow("Colormap", self.colormap_box)
-
-        self.eigenpairs_box = QSpinBox(body)
-        self.eigenpairs_box.setRange(10, 1000)
-        self.eigenpairs_box.setSingleStep(50)
-        self.eigenpairs_box.setValue(p.n_eigenpairs)
-        self.eigenpairs_box.setKeyboardTracking(False)
-        self.eigenpairs_box.setToolTip("N, the eigenpairs the descriptors use (paper: 300). "
-                                       "More than were computed starts a new spectrum in the "
-                                       "background; fewer reuses the one there is.")
-        self.eigenpairs_box.valueChanged.connect(lambda v: self._set(n_eigenpairs=int(v)))
-        form.addRow("Eigenpairs N", self.eigenpairs_box)
-
-        self.vertex_order_box = QCheckBox("vertex i of A is vertex i of B", body)
-        self.vertex_order_box.setChecked(p.vertex_order)
-        self.vertex_order_box.setToolTip("Show the true correspondent (the meshes are poses "
-                                         "with one vertex order)")
-        self.vertex_order_box.toggled.connect(lambda on: self._set(vertex_order=bool(on)))
-        form.addRow("Ground truth", self.vertex_order_box)
-        dock.setWidget(body)
-        return dock
-
-    def _make_pick_dock(self) -> QDockWidget:
-        dock = QDockWidget("Pick", self)
-        dock.setObjectName("pick")
-        self.info_label = QLabel(dock)
-        self.info_label.setTextFormat(Qt.RichText)
-        self.info_label.setTextInteractionFlags(Qt.TextSelectableByMouse)
-        self.info_label.setAlignment(Qt.AlignTop | Qt.AlignLeft)
-        self.info_label.setWordWrap(True)
-        self.info_label.setMargin(6)
-        self.info_label.setMinimumWidth(260)
-        dock.setWidget(self.info_label)
-        return dock
-
-    # ---------------------------------------------------------------- slider slots
-
-    def _set(self, **changes) -> None:
-        if self._updating_widgets:
-            return
-        try:
-            self.session.set_parameters(**changes)
-        except ValueError as exc:
-            self.show_error(str(exc))
-
-    def _show_band(self, value) -> None:
-        d = self.session.descriptors
-        if d is None:
-            self.band_value.setText("")
-            return
-        start, stop = d.band_columns(float(value[0]), float(value[1]))
-        self.band_value.setText(f"{value[0]:.2f} … {value[1]:.2f}  ({stop - start} of "
-                                f"{d.axis.shape[0]} samples)")
-
-    def _on_band_moved(self, value) -> None:
-        if not self._updating_widgets:
-            self._throttled_band(tuple(value))
-
-    def _on_sigma_moved(self, value) -> None:
-        if not self._updating_widgets:
-            self._throttled_sigma(value)
-
-    def _on_k_moved(self, value) -> None:
-        if not self._updating_widgets:
-            self._throttled_k(value)
-
-    def _apply_band(self, value) -> None:
-        d = self.session.descriptors
-        if d is None:
-            return
-        low, high = float(value[0]), float(value[1])
-        step = 0.5 * float(d.axis[1] - d.axis[0]) if d.axis.shape[0] > 1 else 0.0
-        whole = low <= d.axis[0] + step and high >= d.axis[-1] - step
-        self._set(band=None if whole else (low, high))
+    def dock(self, name: str) -> Optional[QDockWidget]:
+        """The dock whose object name is ``name`` (for tests and scripts; docks do not call it)."""
+        return next((d for d in self.docks if d.objectName() == name), None)
 
     def scene_set_linked(self, linked: bool) -> None:
         self.scene.set_linked(bool(linked))
@@ -403,15 +283,15 @@ class MainWindow(QMainWindow):
         s.parameters_changed.connect(self._on_parameters_changed)
         s.distances_changed.connect(self._on_distances_changed)
         s.correspondence_changed.connect(self._on_distances_changed)
+        s.correspondence_changed.connect(self._sync_actions)
 
     def _on_mesh_changed(self, slot: int) -> None:
         self.scene.set_mesh(slot, self.session.slots[slot].mesh)
         self._update_titles()
-        self._sync_widgets()
+        self._sync_actions()
         self.request_render()
 
     def _on_descriptors_changed(self) -> None:
-        self._sync_widgets()
         self._update_titles()
 
     def _on_parameters_changed(self, names) -> None:
@@ -422,7 +302,6 @@ class MainWindow(QMainWindow):
             self.scene.show_distances(self.session.distances)
         if "n_eigenpairs" in names:
             self._start_missing_spectra()
-        self._sync_widgets()
         self.request_render()
 
     def _on_distances_changed(self) -> None:
@@ -433,7 +312,6 @@ class MainWindow(QMainWindow):
         self.scene.set_scalar_title(f"{s.kind_name} distance, {metric}\n{scale}")
         self.scene.show_distances(s.distances)
         self.scene.show_pick(s.pick, s.matches, s.true_correspondent())
-        self._update_info()
         self.request_render()
 
     def request_render(self) -> None:
@@ -443,40 +321,13 @@ class MainWindow(QMainWindow):
     def _render_now(self) -> None:
         self.scene.render()
 
-    def _sync_widgets(self) -> None:
-        """Put the session's parameters into the widgets without feeding them back."""
-        s, p = self.session, self.session.parameters
-        self._updating_widgets = True
-        try:
-            self.kind_box.setCurrentIndex(DESCRIPTOR_KINDS.index(p.kind))
-            self.sigma_slider.setValue(int(round(p.variance)))
-            self.sigma_slider.setEnabled(p.kind == "wks")
-            self.k_slider.setValue(p.n_matches)
-            self.scale_box.setCurrentIndex(0 if p.log_scale else 1)
-            self.colormap_box.setCurrentText(p.colormap)
-            self.eigenpairs_box.setValue(p.n_eigenpairs)
-            applies = s.vertex_order_applies()
-            self.vertex_order_box.setEnabled(applies)
-            self.vertex_order_box.setChecked(p.vertex_order)
-            d = s.descriptors
-            self.band_label.setText("Energy band (log E)" if p.kind == "wks"
-                                    else "Time band (log t)")
-            self.band_slider.setEnabled(d is not None)
-            if d is not None:
-                low, high = float(d.axis[0]), float(d.axis[-1])
-                self.band_slider.setRange(low, high)
-                if d.axis.shape[0] > 1:
-                    self.band_slider.setSingleStep(float(d.axis[1] - d.axis[0]))
-                band = p.band or (low, high)
-                self.band_slider.setValue((max(low, band[0]), min(high, band[1])))
-            self._show_band(self.band_slider.value())
-            has_both = all(slot.mesh is not None for slot in s.slots)
-            self.correspondence_action.setEnabled(has_both)
-            self.clear_correspondence_action.setEnabled(s.correspondence is not None)
-            self.swap_action.setEnabled(any(slot.mesh is not None for slot in s.slots))
-            self.reload_action.setEnabled(any(slot.path for slot in s.slots))
-        finally:
-            self._updating_widgets = False
+    def _sync_actions(self) -> None:
+        """Enable the menu actions that apply to what the session holds."""
+        s = self.session
+        self.correspondence_action.setEnabled(all(slot.mesh is not None for slot in s.slots))
+        self.clear_correspondence_action.setEnabled(s.correspondence is not None)
+        self.swap_action.setEnabled(any(slot.mesh is not None for slot in s.slots))
+        self.reload_action.setEnabled(any(slot.path for slot in s.slots))
 
     def _update_titles(self) -> None:
         for slot, label in enumerate(self.titles):
@@ -491,57 +342,6 @@ class MainWindow(QMainWindow):
                 state = " &nbsp;<span style='color:#c08000'>(no spectrum yet)</span>"
             label.setText(f"<b>{name}</b> &nbsp;{_escape(current.mesh.name)} &nbsp;·&nbsp; "
                           f"{current.mesh.n_vertices:,} vertices{state}")
-
-    def _update_info(self) -> None:
-        s = self.session
-        info = s.summary()
-        lines = []
-        if info["pick"] is None:
-            ready = [SLOT_NAMES[i] for i, slot in enumerate(s.slots) if slot.ready]
-            if ready:
-                lines.append("Click a vertex (a left click without dragging).")
-            else:
-                lines.append("Open a mesh; once its spectrum is there, click a vertex.")
-        else:
-            pick = info["pick"]
-            x, y, z = info["position"]
-            lines.append(f"<b>Picked</b>: {SLOT_NAMES[pick.slot]}, vertex {pick.vertex}")
-            lines.append(f"at ({x:.4g}, {y:.4g}, {z:.4g})")
-            if info["best"] is not None:
-                other = SLOT_NAMES[1 - pick.slot]
-                lines.append(f"<b>Best match</b>: {other}, vertex {info['best']} "
-                             f"(distance {info['best_distance']:.4g})")
-                k = s.matches.indices.size
-                lines.append(f"{k} match line{'s' if k != 1 else ''}: blue = best "
-                             f"({s.matches.distances[0]:.3g}) … red = k-th "
-                             f"({s.matches.distances[-1]:.3g}); white = best match")
-            if info["true"] is not None:
-                how = ("file" if s.correspondence_path else "ground truth"
-                       if s.correspondence is not None else "vertex order")
-                text = f"<b>True correspondent</b> ({how}): vertex {info['true']}"
-                if info["true_rank"] is not None:
-                    n = s.distances[s.matches.target].shape[0]
-                    text += (f", rank {info['true_rank']:,} of {n:,} "
-                             f"(distance {info['true_distance']:.4g})")
-                lines.append(text)
-            lines.append("<span style='color:gray'>markers: magenta = pick, white = best "
-                         "match, green = true correspondent</span>")
-        d = s.descriptors
-        if d is not None:
-            start, stop = s.band_columns
-            lines.append("")
-            text = (f"{s.kind_name}: {d.axis.shape[0]} samples, band {d.axis[start]:.2f} … "
-                    f"{d.axis[stop - 1]:.2f} ({stop - start} used)")
-            if d.sigma is not None:
-                text += f", σ = {s.parameters.variance:g} δ = {d.sigma:.3g}"
-            lines.append(text)
-        for i, slot in enumerate(s.slots):
-            if slot.spectrum is not None:
-                sp = slot.spectrum
-                comps = f", {sp.n_components} components" if sp.n_components > 1 else ""
-                lines.append(f"{SLOT_NAMES[i]}: {sp.k} eigenpairs, λ₁ = {sp.evals[0]:.4g}, "
-                             f"λ_N = {sp.evals[-1]:.4g}{comps}")
-        self.info_label.setText("<br>".join(lines))
 
     # ================================================================ files and jobs
 
@@ -738,6 +538,15 @@ class MainWindow(QMainWindow):
             return
         self.session.set_pick(slot, vertex)
 
+    def show_message(self, text: str, timeout_ms: int = 5000) -> None:
+        """A passing note in the status bar."""
+        self.statusBar().showMessage(text, timeout_ms)
+
+    def view_direction(self):
+        """(position, focal point, view up) of A's camera (in linked mode both share it)."""
+        camera = self.scene.renderers[0].GetActiveCamera()
+        return camera.GetPosition(), camera.GetFocalPoint(), camera.GetViewUp()
+
     def show_error(self, text: str) -> None:
         """Plain words in the status bar and in a (non-blocking) dialog."""
         self.last_error = text
@@ -813,6 +622,10 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event):  # noqa: N802
         for job in list(self.jobs):
             job.cancel()
+        for dock in self.docks:
+            teardown = getattr(dock, "teardown", None)
+            if teardown is not None:
+                teardown()
         self._render_timer.stop()
         self.viewports.close()
         super().closeEvent(event)

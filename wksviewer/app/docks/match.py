@@ -21,19 +21,19 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-from qtpy.QtWidgets import (QCheckBox, QDockWidget, QFormLayout, QLabel, QPushButton, QSpinBox,
+from qtpy.QtWidgets import (QCheckBox, QFormLayout, QLabel, QPushButton, QSpinBox,
                             QVBoxLayout, QWidget)
 
-from ..core.correspondence import Correspondence
-from ..core.evaluation import hit_rate_at, match_ranks
-from ..core.geodesic import GeodesicSolver
-from ..core.progress import check_cancel, sub_progress
-from ..core.matching import Matching, farthest_point_features, greedy_matching
-from .docks import register_dock
-from .workers import ThreadJob
+from ...core.correspondence import Correspondence
+from ...core.evaluation import hit_rate_at, match_ranks
+from ...core.geodesic import GeodesicSolver
+from ...core.matching import Matching, farthest_point_features, greedy_matching
+from ...core.progress import check_cancel, sub_progress
+from ..workers import ThreadJob
+from ._base import Dock
 
 __all__ = ["MatchResult", "compute_matching", "truth_from_session", "CorrespondenceLines",
-           "make_match_dock", "GOOD_ERROR", "FAIR_ERROR"]
+           "MatchDock", "GOOD_ERROR", "FAIR_ERROR"]
 
 log = logging.getLogger(__name__)
 
@@ -182,7 +182,7 @@ class CorrespondenceLines:
         import pyvista as pv
         import vtk
 
-        from .scene import world_to_display
+        from ..scene.viewer import world_to_display
 
         self._pv, self._vtk, self._project = pv, vtk, world_to_display
         self.scene = scene
@@ -253,15 +253,16 @@ class CorrespondenceLines:
         self.actor.SetVisibility(True)
 
 
-class MatchDock(QDockWidget):
+class MatchDock(Dock):
     """The dock's widgets and the job that fills them."""
 
+    name = "match"
+    title = "Match"
+    area = "right"
+    front = True
+
     def __init__(self, window):
-        super().__init__("Match", window)
-        self.setObjectName("match")
-        self.setProperty("dock_area", "right")
-        self.window_ = window
-        self.session = window.session
+        super().__init__(window)
         self.result: Optional[MatchResult] = None
         self.job = None
         self.lines = CorrespondenceLines(window.scene)
@@ -304,7 +305,7 @@ class MatchDock(QDockWidget):
     def start(self) -> None:
         s = self.session
         if not all(slot.ready for slot in s.slots) or s.descriptors is None:
-            self.window_.show_error("Match needs two meshes with their descriptors")
+            self.host.show_error("Match needs two meshes with their descriptors")
             return
         if self.job is not None and self.job.running:
             return
@@ -323,12 +324,12 @@ class MatchDock(QDockWidget):
 
         self.job = ThreadJob("match", work, parent=self)
         self.job.succeeded.connect(self._done)
-        self.job.failed.connect(self.window_.show_error)
+        self.job.failed.connect(self.host.show_error)
         self.job.cancelled.connect(lambda: self.readout.setText("Matching cancelled."))
         self.match_button.setEnabled(False)
         self.job.finished.connect(lambda: self.match_button.setEnabled(True))
         self.readout.setText("Matching…")
-        self.window_.run_job(self.job, "Match")
+        self.host.run_job(self.job, "Match")
 
     def _done(self, result: MatchResult) -> None:
         self.result = result
@@ -351,11 +352,4 @@ class MatchDock(QDockWidget):
         else:
             self.lines.show(meshes[0].vertices[result.matching.source],
                             meshes[1].vertices[result.matching.target], result.colors())
-        self.window_.scene.render()
-
-
-def make_match_dock(window) -> QDockWidget:
-    return MatchDock(window)
-
-
-register_dock(make_match_dock)
+        self.host.scene.render()

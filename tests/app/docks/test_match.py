@@ -10,14 +10,14 @@ pytest.importorskip("pytestqt")
 
 from qtpy.QtCore import Qt  # noqa: E402
 
-from wksviewer.app.match_panel import (GOOD_ERROR, compute_matching,  # noqa: E402
-                                       truth_from_session)
-from wksviewer.app.state import Parameters, Session  # noqa: E402
+from wksviewer.app.docks.match import (GOOD_ERROR, compute_matching,  # noqa: E402
+                                      truth_from_session)
+from wksviewer.app.session import Parameters, Session  # noqa: E402
 from wksviewer.core import compute_descriptors, compute_spectrum, mesh_from_arrays  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.shapes import bumpy_ellipsoid  # noqa: E402
 
-from .conftest import display_point, settle, wait_ready  # noqa: E402
+from ..conftest import display_point, settle, wait_ready  # noqa: E402
 
 
 K = 40
@@ -56,21 +56,16 @@ def test_compute_matching_of_a_shuffled_copy_is_exact(pair):
 
 
 def _window(make_window):
-    """A window with the Match dock (and only it, where the window takes a list of docks)."""
-    import inspect
+    """A window with the viewer's docks and the Match dock."""
+    from wksviewer.app.docks import VIEWER_DOCKS, MatchDock
 
-    from wksviewer.app.match_panel import make_match_dock
-    from wksviewer.app.window import MainWindow
-
-    kwargs = {"session": Session(Parameters(n_eigenpairs=K))}
-    if "dock_factories" in inspect.signature(MainWindow).parameters:
-        kwargs["dock_factories"] = [make_match_dock]
-    return make_window(**kwargs)
+    return make_window(session=Session(Parameters(n_eigenpairs=K)),
+                       docks=[*VIEWER_DOCKS, MatchDock])
 
 
 @pytest.mark.gui
 def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pair, tmp_path):
-    from wksviewer.app.state import load_correspondence
+    from wksviewer.app.session import load_correspondence
 
     window = _window(make_window)
     window.open_file(0, str(pair["a"]))

@@ -267,6 +267,8 @@ class Session:
         :attr:`distances` and :attr:`matches` were recomputed (or cleared).
     ``correspondence_changed()``
     ``slots_swapped()``
+    ``field_changed()``
+        :attr:`field_column` changed.
     """
 
     def __init__(self, parameters: Parameters | None = None):
@@ -285,10 +287,13 @@ class Session:
         self.correspondence: Optional[np.ndarray] = None
         self.correspondence_slot: int = 1
         self.correspondence_path: Optional[str] = None
+        #: The descriptor column the Fields dock shows (the energy the Signature dock marks),
+        #: or None when no energy field is shown.
+        self.field_column: Optional[int] = None
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
-                     "correspondence_changed", "slots_swapped"):
+                     "correspondence_changed", "slots_swapped", "field_changed"):
             setattr(self, name, Event(name))
 
     # ------------------------------------------------------------------ slots
@@ -398,6 +403,13 @@ class Session:
         self.pick = None
         self.pick_changed.emit(None)
         self._update_distances()
+
+    def set_field_column(self, column: Optional[int]) -> None:
+        """The descriptor column an energy (or time) field shows, or None for none."""
+        column = None if column is None else int(column)
+        if column != self.field_column:
+            self.field_column = column
+            self.field_changed.emit()
 
     # ------------------------------------------------------------------ correspondence
 

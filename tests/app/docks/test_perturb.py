@@ -12,14 +12,14 @@ pytest.importorskip("pytestqt")
 
 from qtpy.QtCore import Qt  # noqa: E402
 
-from wksviewer.app.state import Parameters, Session  # noqa: E402
+from wksviewer.app.session import Parameters, Session  # noqa: E402
 from wksviewer.core import load_mesh  # noqa: E402
 from wksviewer.core.correspondence import correspondents  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.perturb import perturb  # noqa: E402
 from wksviewer.core.shapes import bent_tube  # noqa: E402
 
-from .conftest import settle, visible_vertex, wait_ready  # noqa: E402
+from ..conftest import dock as window_dock, settle, visible_vertex, wait_ready  # noqa: E402
 
 
 pytestmark = pytest.mark.gui
@@ -100,7 +100,7 @@ def test_make_b_keeps_the_ground_truth_and_reports_rank_and_hit_rate(qtbot, make
     poly, actor = window.scene.true_markers[1]
     assert actor.GetVisibility()
     np.testing.assert_allclose(poly.points[0], expected.mesh.vertices[true])
-    assert f"<b>True correspondent</b> (ground truth): vertex {true}" in window.info_label.text()
+    assert f"<b>True correspondent</b> (ground truth): vertex {true}" in window_dock(window, "pick").info_label.text()
 
     # a pick on B maps back through the ground truth
     session.set_pick(1, 5)

@@ -22,18 +22,18 @@ from typing import Optional
 
 import numpy as np
 from qtpy.QtCore import Qt, QTimer
-from qtpy.QtWidgets import (QComboBox, QDockWidget, QFileDialog, QFormLayout, QHBoxLayout,
+from qtpy.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                             QHeaderView, QLabel, QPushButton, QScrollArea, QSpinBox,
                             QTableWidget,
                             QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
-from ..core.correspondence import ground_truth_path, read_ground_truth
-from ..core.perturb import PERTURBATIONS, STRENGTHS, Perturbation, perturb
-from .docks import register_dock
-from .state import SLOT_NAMES
-from .workers import ThreadJob
+from ...core.correspondence import ground_truth_path, read_ground_truth
+from ...core.perturb import PERTURBATIONS, STRENGTHS, Perturbation, perturb
+from ..session import SLOT_NAMES
+from ..workers import ThreadJob
+from ._base import Dock
 
-__all__ = ["PerturbLab", "HitRate", "make_perturb_dock", "HIT_PERCENT", "REFERENCE_COUNT"]
+__all__ = ["PerturbLab", "HitRate", "PerturbDock", "HIT_PERCENT", "REFERENCE_COUNT"]
 
 log = logging.getLogger(__name__)
 
@@ -170,8 +170,8 @@ def measure_hit_rate(inputs: dict, count: int = REFERENCE_COUNT, seed: int = 0,
                      progress=None, cancel=None) -> HitRate:
     """The hit rate within the best :data:`HIT_PERCENT` of ``count`` random source vertices
     that have a correspondent (core's :mod:`~wksviewer.core.evaluation` does the ranking)."""
-    from ..core.correspondence import Correspondence
-    from ..core.evaluation import hit_rate_at, match_ranks
+    from ...core.correspondence import Correspondence
+    from ...core.evaluation import hit_rate_at, match_ranks
 
     truth = Correspondence(inputs["truth"], inputs["n_source"])
     candidates = np.flatnonzero(truth.has_target & (inputs["source_mass"] > 0))
@@ -187,15 +187,17 @@ def measure_hit_rate(inputs: dict, count: int = REFERENCE_COUNT, seed: int = 0,
                    int(references.size))
 
 
-class PerturbDock(QDockWidget):
-    """The dock. ``window`` is the :class:`~wksviewer.app.window.MainWindow`."""
+class PerturbDock(Dock):
+    """The dock. Once the window has added it, it shares a tab with the Match dock (both are
+    tools for a pair; stacked under Steer, Pick and Match its rows would be squeezed flat)."""
+
+    name = "perturb"
+    title = "Perturb"
+    area = "right"
+    tabify = True
 
     def __init__(self, window):
-        super().__init__("Perturb", window)
-        self.setObjectName("perturb")
-        self.setProperty("dock_area", "right")
-        self.window_ = window
-        self.session = window.session
+        super().__init__(window)
         self.lab = PerturbLab(self.session)
         self.history: list[HitRate] = []
         self.perturb_job: Optional[ThreadJob] = None
@@ -306,7 +308,7 @@ class PerturbDock(QDockWidget):
         """Perturb A in the background; the result goes into B. Returns the job."""
         source = self.session.slots[0].mesh
         if source is None:
-            self.window_.show_error("Perturb: open a mesh as A first")
+            self.host.show_error("Perturb: open a mesh as A first")
             self._sweep = []
             return None
         if strength is not None:
@@ -323,8 +325,9 @@ class PerturbDock(QDockWidget):
         job.failed.connect(self._on_failed)
         job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
         self.perturb_job = job
-        self.summary_label.setText(f"making {PERTURBATIONS[kind].title} {level} from {source.name}…")
-        self.window_.run_job(job, f"Perturb: {PERTURBATIONS[kind].title}, strength {level}")
+        self.summary_label.setText(f"making {PERTURBATIONS[kind].title} {level} from "
+                                   f"{source.name}…")
+        self.host.run_job(job, f"Perturb: {PERTURBATIONS[kind].title}, strength {level}")
         return job
 
     def step(self, direction: int) -> None:
@@ -351,12 +354,12 @@ class PerturbDock(QDockWidget):
         the background; B becomes that mesh, with the map as its ground truth."""
         source = self.session.slots[0].mesh
         if source is None:
-            self.window_.show_error("Perturb: open A (the mesh it was made from) first")
+            self.host.show_error("Perturb: open A (the mesh it was made from) first")
             return None
         truth_path = ground_truth_path(mesh_path) if truth_path is None else truth_path
 
         def work(progress, cancel):
-            from ..core import load_mesh
+            from ...core import load_mesh
 
             progress(0.0, "reading")
             mesh = load_mesh(mesh_path)
@@ -367,7 +370,7 @@ class PerturbDock(QDockWidget):
         job.succeeded.connect(lambda result, source=source: self._on_perturbed(
             source, result, str(mesh_path)))
         job.failed.connect(self._on_failed)
-        self.window_.run_job(job, f"Perturb: reading {Path(mesh_path).name}")
+        self.host.run_job(job, f"Perturb: reading {Path(mesh_path).name}")
         return job
 
     def compare_all(self) -> None:
@@ -377,13 +380,13 @@ class PerturbDock(QDockWidget):
 
     def _stop_sweep(self, why: str) -> None:
         if self._sweep:
-            self.window_.statusBar().showMessage(f"Perturb: comparison stopped ({why})", 6000)
+            self.host.show_message(f"Perturb: comparison stopped ({why})", 6000)
         self._sweep = []
 
     def _on_failed(self, message: str) -> None:
         self._stop_sweep("failed")
         self.summary_label.setText(message)
-        self.window_.show_error(message)
+        self.host.show_error(message)
 
     def _on_perturbed(self, source, result: Perturbation, path: Optional[str] = None) -> None:
         s = self.session
@@ -396,7 +399,7 @@ class PerturbDock(QDockWidget):
         # B's map to A is the session's ground truth: the viewer's green marker and the info
         # panel show the true correspondent, None where a vertex has none (a hole, say)
         s.set_correspondence(result.ground_truth)
-        job = self.window_.start_spectrum(1)
+        job = self.host.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
             job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
             job.failed.connect(lambda _message: self._stop_sweep("the spectrum failed"))
@@ -436,7 +439,7 @@ class PerturbDock(QDockWidget):
         job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
         self.hit_job = job
         self.rate_label.setText("measuring the hit rate…")
-        self.window_.run_job(job, f"Perturb: hit rate over {REFERENCE_COUNT} references")
+        self.host.run_job(job, f"Perturb: hit rate over {REFERENCE_COUNT} references")
         return job
 
     def _on_hit_rate(self, key, rate: HitRate) -> None:
@@ -527,23 +530,3 @@ class PerturbDock(QDockWidget):
 
 def _title(kind: str) -> str:
     return "from file" if kind == FROM_FILE else PERTURBATIONS[kind].title
-
-
-@register_dock
-def make_perturb_dock(window) -> QDockWidget:
-    """The Perturb dock (registered with :data:`wksviewer.app.docks.DOCK_FACTORIES`).
-
-    The right-hand column already holds Steer, Pick and Match; stacked under them the dock's
-    rows are squeezed flat, so once the window has added it, it shares a tab with Match (both
-    are tools for a pair), leaving Match in front.
-    """
-    dock = PerturbDock(window)
-
-    def share_a_tab():
-        match = next((d for d in getattr(window, "docks", []) if d.objectName() == "match"), None)
-        if match is not None and dock in window.docks:
-            window.tabifyDockWidget(match, dock)
-            match.raise_()
-
-    QTimer.singleShot(0, share_a_tab)
-    return dock

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from wksviewer.app.state import (GroundTruthError, Parameters, Session, fast_descriptors,
+from wksviewer.app.session import (GroundTruthError, Parameters, Session, fast_descriptors,
                                  load_correspondence)
 from wksviewer.core import compute_descriptors, load_mesh
 
@@ -24,8 +24,8 @@ def session(meshes, spectra):
     return s
 
 
-def test_state_imports_no_qt_or_vtk():
-    code = ("import sys, wksviewer.app.state, wksviewer.app.docks; "
+def test_session_imports_no_qt_or_vtk():
+    code = ("import sys, wksviewer.app.session; "
             "bad = [m for m in sys.modules if m.split('.')[0] in "
             "('qtpy', 'PySide6', 'PyQt5', 'PyQt6', 'vtk', 'vtkmodules', 'pyvista', 'superqt')]; "
             "print(bad); sys.exit(1 if bad else 0)")

@@ -1,0 +1,35 @@
+"""The Spectrum dock (paper Fig. 3, the filter banks) draws the core's spectra and filters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402,F401
+
+pytestmark = pytest.mark.gui
+
+
+def test_spectrum_plot_shows_both_spectra(window, shapes):
+    plot = dock(window, "teaching-spectrum").plot
+    spectra = shapes[1]
+    assert len(plot.drawing.eigenvalues) == 2
+    for drawn, spectrum in zip(plot.drawing.eigenvalues, spectra):
+        np.testing.assert_allclose(drawn, spectrum.evals)
+    np.testing.assert_allclose(plot.drawing.ratio, np.log(spectra[1].evals / spectra[0].evals))
+    np.testing.assert_allclose(plot.drawing.heat_curves,
+                               np.exp(-np.outer(plot.drawing.filter_lambdas, plot.drawing.heat_times)))
+    assert plot.ax_evals.get_yscale() == "log" and plot.ax_wks.get_xscale() == "log"
+    for ax in (plot.ax_evals, plot.ax_ratio, plot.ax_wks, plot.ax_heat):
+        assert ax.get_xlabel() and ax.get_ylabel()
+    # the filters drawn are those of the band
+    window.session.set_parameters(band=(float(window.session.descriptors.axis[30]),
+                                        float(window.session.descriptors.axis[50])))
+    axis = window.session.descriptors.axis
+    assert plot.drawing.wks_energies.min() == pytest.approx(axis[30])
+    assert plot.drawing.wks_energies.max() == pytest.approx(axis[50])
+    # removing B leaves A's spectrum and no ratio
+    window.session.set_mesh(1, None)
+    assert len(plot.drawing.eigenvalues) == 1 and plot.drawing.ratio is None

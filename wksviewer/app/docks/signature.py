@@ -1,0 +1,118 @@
+"""The Signature dock (paper Fig. 4): the picked vertex's signature beside its best match's
+and its true correspondent's, the band of eq. (11) shaded, the Fields dock's energy marked.
+The figure is drawn by :func:`wksviewer.app.plots.signature.draw_signature`."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from qtpy.QtWidgets import QCheckBox, QHBoxLayout, QVBoxLayout
+
+from ..plots.signature import SignatureDrawing, draw_signature, signature_axes
+from ..session import SLOT_NAMES
+from ._base import Dock
+from ._canvas import FigureWidget
+
+__all__ = ["SignatureDock", "SignaturePlot"]
+
+
+class SignaturePlot(FigureWidget):
+    """The figure and its "log scale" box.
+
+    Attributes
+    ----------
+    drawing : SignatureDrawing
+        What was drawn last (curves, band, marker).
+    axes : matplotlib Axes
+    """
+
+    def __init__(self, parent=None):
+        super().__init__(parent, 6.0, 2.8)
+        self.axes = signature_axes(self.figure)
+        self.log_y = QCheckBox("log scale", self)
+        self.log_y.setToolTip("Draw the signature values on a log scale")
+        self.log_y.toggled.connect(lambda _: self._redraw())
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addWidget(self.canvas, 1)
+        row = QHBoxLayout()
+        row.addStretch(1)
+        row.addWidget(self.log_y)
+        layout.addLayout(row)
+        self.drawing = SignatureDrawing()
+        self._last = (None, "wks", {}, None, None, "")
+        self._redraw()
+
+    @property
+    def curves(self) -> dict:
+        return self.drawing.curves
+
+    @property
+    def band(self):
+        return self.drawing.band
+
+    @property
+    def marker(self):
+        return self.drawing.marker
+
+    def draw_curves(self, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
+                    marker: Optional[float] = None, message: str = "") -> None:
+        """Draw ``curves`` (see :func:`~wksviewer.app.plots.signature.draw_signature`)."""
+        self._last = (axis, kind, curves, band, marker, message)
+        self._redraw()
+
+    def _redraw(self) -> None:
+        axis, kind, curves, band, marker, message = self._last
+        self.drawing = draw_signature(self.axes, axis, kind, curves, band, marker,
+                                      self.log_y.isChecked(), message)
+        self.draw()
+
+
+class SignatureDock(Dock):
+    name = "teaching-signature"
+    title = "Signature"
+    area = "bottom"
+
+    def __init__(self, host):
+        super().__init__(host)
+        self.plot = SignaturePlot(self)
+        self.setWidget(self.plot)
+        # the session recomputes distances after every pick, band, descriptor or
+        # correspondence change, so this one event covers them all
+        self._connect("distances_changed", "field_changed")
+        self.refresh()
+
+    def refresh(self) -> None:
+        s = self.session
+        d = s.descriptors
+        kind = s.parameters.kind
+        if d is None:
+            self.plot.draw_curves(None, kind, {}, message="No descriptors yet: open a mesh "
+                                                          "and wait for its spectrum.")
+            return
+        pick = s.pick
+        if pick is None or not s.slots[pick.slot].ready:
+            self.plot.draw_curves(d.axis, d.kind, {},
+                                  message="Click a vertex to see its signature.")
+            return
+        curves = {"pick": (f"picked: {SLOT_NAMES[pick.slot]} vertex {pick.vertex}",
+                           s.slots[pick.slot].values32[pick.vertex])}
+        other = 1 - pick.slot
+        if s.matches is not None and s.matches.indices.size and s.slots[other].ready:
+            best = int(s.matches.indices[0])
+            curves["best"] = (f"best match: {SLOT_NAMES[other]} vertex {best} "
+                              f"(d = {float(s.matches.distances[0]):.3g})",
+                              s.slots[other].values32[best])
+        true = s.true_correspondent()
+        if true is not None and s.slots[other].ready:
+            rank = s.rank_of(true)
+            text = f"true correspondent: {SLOT_NAMES[other]} vertex {true}"
+            if rank is not None:
+                text += f" (rank {rank})"
+            curves["true"] = (text, s.slots[other].values32[true])
+        start, stop = s.band_columns
+        band = (float(d.axis[start]), float(d.axis[stop - 1]))
+        column = s.field_column
+        marker = float(d.axis[min(column, d.axis.shape[0] - 1)]) if column is not None else None
+        self.plot.draw_curves(d.axis, d.kind, curves, band, marker)

@@ -1,0 +1,209 @@
+"""The Fields dock's view: both meshes side by side, each colored by one scalar field, in their
+own viewports (the main view's distances stay as they are)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from qtpy.QtWidgets import QVBoxLayout, QWidget
+
+__all__ = ["FieldView"]
+
+SLOT_NAMES = ("A", "B")
+
+
+class FieldView(QWidget):
+    """Both meshes side by side, colored by one scalar field each (own viewports, so the main
+    view's distances stay as they are).
+
+    Attributes
+    ----------
+    fields : list of (n,) float64 or None
+        The arrays that reached the two surfaces.
+    color_range : (float, float)
+    """
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        from pyvistaqt import QtInteractor
+
+        self.plotter = QtInteractor(self, shape=(1, 2), border=False, auto_update=False)
+        self.plotter.setMinimumSize(320, 160)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.plotter, 1)
+        self.meshes = [None, None]
+        self.surfaces = [None, None]
+        self.actors = [None, None]
+        self.fields: list[Optional[np.ndarray]] = [None, None]
+        self.color_range = (0.0, 1.0)
+        self.colormap = "inferno"
+        self.title = ""
+        self.log_scale = False
+        self._markers = [None, None]
+        for renderer in self.plotter.renderers:
+            renderer.set_background("#26292e", top="#3b4048")
+        # VTK's own one-letter keys (w, s, e, q, …) must not steal the window's shortcuts
+        self.plotter.iren.interactor.RemoveObservers("CharEvent")
+        self.plotter.renderers[1].camera = self.plotter.renderers[0].camera
+
+    def set_meshes(self, meshes, direction=None) -> None:
+        """Show the two meshes (core Meshes or None), uncolored; a new mesh resets the view
+        (looking as ``direction`` = (position, focal point, view up) does, when given)."""
+        import pyvista as pv
+
+        changed = False
+        for slot in (0, 1):
+            mesh = meshes[slot] if slot < len(meshes) else None
+            if mesh is self.meshes[slot]:
+                continue
+            self.plotter.subplot(0, slot)
+            name = f"field-surface-{slot}"
+            self.plotter.remove_actor(name, reset_camera=False)
+            self.plotter.remove_actor(f"field-marker-{slot}", reset_camera=False)
+            self._markers[slot] = None
+            self.meshes[slot] = mesh
+            self.fields[slot] = None
+            changed = True
+            if mesh is None:
+                self.surfaces[slot] = self.actors[slot] = None
+                continue
+            surface = pv.PolyData.from_regular_faces(np.asarray(mesh.vertices),
+                                                     np.asarray(mesh.faces))
+            surface.point_data["field"] = np.zeros(mesh.n_vertices)
+            actor = self.plotter.add_mesh(surface, scalars="field", cmap=self.colormap,
+                                          name=name, show_scalar_bar=False, reset_camera=False,
+                                          pickable=False, smooth_shading=True)
+            actor.GetMapper().ScalarVisibilityOff()
+            self.surfaces[slot], self.actors[slot] = surface, actor
+        if changed:
+            self.reset_view(direction)
+
+    def reset_view(self, direction=None) -> None:
+        """Fit both meshes; with ``direction`` = (position, focal point, view up), say the
+        main view's, look from there first, so both views show the meshes the same way round."""
+        renderer = self.plotter.renderers[0]
+        if direction is not None:
+            position, focal, up = direction
+            own = renderer.GetActiveCamera()
+            own.SetPosition(position)
+            own.SetFocalPoint(focal)
+            own.SetViewUp(up)
+        present = [m for m in self.meshes if m is not None]
+        if present:
+            points = np.vstack([m.vertices for m in present])
+            low, high = points.min(axis=0), points.max(axis=0)
+            renderer.ResetCamera([low[0], high[0], low[1], high[1], low[2], high[2]])
+            renderer.GetActiveCamera().Zoom(1.4)  # the bounding sphere leaves wide margins
+        self.render()
+
+    def show_field(self, fields, title: str, colormap: str = "inferno",
+                   symmetric: bool = False, shared: bool = True, log_scale: bool = False) -> None:
+        """Color each surface by its (n,) field (None leaves it plain gray).
+
+        ``symmetric`` centres the color range on zero (for φ_k); ``shared`` gives both
+        surfaces one range (equal colors mean equal values), otherwise each its own;
+        ``log_scale`` maps colors on a log scale (positive fields only).
+        """
+        self.title = title
+        self.log_scale = bool(log_scale) and not symmetric and all(
+            f is None or float(np.min(f)) > 0 for f in fields)
+        for actor in self.actors:
+            if actor is not None:
+                # linear first: a log table must never hold the previous (signed) range
+                actor.GetMapper().GetLookupTable().SetScaleToLinear()
+        if colormap != self.colormap:
+            self.colormap = colormap
+            for actor in self.actors:
+                if actor is not None:
+                    actor.mapper.lookup_table.apply_cmap(colormap)
+        present = [np.asarray(f, np.float64) for f in fields if f is not None]
+        ranges = []
+        for slot in (0, 1):
+            field = fields[slot] if slot < len(fields) else None
+            surface, actor = self.surfaces[slot], self.actors[slot]
+            if surface is None:
+                self.fields[slot] = None
+                continue
+            if field is None:
+                self.fields[slot] = None
+                actor.GetMapper().ScalarVisibilityOff()
+                continue
+            values = np.asarray(field, np.float64)
+            self.fields[slot] = values
+            surface.point_data["field"] = values
+            actor.GetMapper().ScalarVisibilityOn()
+            ranges.append(_range([values] if not shared else present, symmetric))
+            actor.GetMapper().SetScalarRange(*ranges[-1])
+            table = actor.GetMapper().GetLookupTable()
+            table.SetRange(*ranges[-1])
+            if self.log_scale:
+                table.SetScaleToLog10()
+        if ranges:
+            self.color_range = ranges[0]
+        for slot in (0, 1):
+            self._caption(slot)
+        self.render()
+
+    def _caption(self, slot: int) -> None:
+        """Top-left text of a viewport: which mesh, which field, its color range."""
+        self.plotter.subplot(0, slot)
+        name = f"field-caption-{slot}"
+        mesh = self.meshes[slot]
+        if mesh is None:
+            self.plotter.remove_actor(name, reset_camera=False)
+            return
+        text = f"{SLOT_NAMES[slot]}: {mesh.name}"
+        field = self.fields[slot]
+        if field is not None and self.title:
+            low, high = self.actors[slot].GetMapper().GetScalarRange()
+            scale = "log colors" if self.log_scale else "colors"
+            text += f"\n{self.title}\n{scale} {low:.3g} … {high:.3g}"
+        self.plotter.add_text(text, position="upper_left", font_size=8, color="white",
+                              name=name)
+
+    def show_markers(self, points) -> None:
+        """One white dot per viewport at ``points[slot]`` ((3,) or None): the pick."""
+        import pyvista as pv
+
+        for slot in (0, 1):
+            point = points[slot] if slot < len(points) else None
+            name = f"field-marker-{slot}"
+            if point is None or self.meshes[slot] is None:
+                if self._markers[slot] is not None:
+                    self._markers[slot].SetVisibility(False)
+                continue
+            self.plotter.subplot(0, slot)
+            self._markers[slot] = self.plotter.add_mesh(
+                pv.PolyData(np.asarray(point, np.float64).reshape(1, 3)), color="white",
+                point_size=14, render_points_as_spheres=True, name=name, pickable=False,
+                reset_camera=False, show_scalar_bar=False)
+        self.render()
+
+    def render(self) -> None:
+        for renderer in self.plotter.renderers:
+            renderer.ResetCameraClippingRange()
+        self.plotter.render()
+
+    def screenshot(self) -> np.ndarray:
+        return self.plotter.screenshot(None, return_img=True)
+
+    def close_plotter(self) -> None:
+        if not getattr(self.plotter, "_closed", False):
+            self.plotter.close()
+
+
+def _range(values, symmetric: bool) -> tuple[float, float]:
+    low = min(float(v.min()) for v in values)
+    high = max(float(v.max()) for v in values)
+    if symmetric:
+        bound = max(abs(low), abs(high)) or 1.0
+        return -bound, bound
+    if not high > low:
+        high = low + (abs(low) or 1.0) * 1e-6
+    return low, high
+
+
+# ============================================================================ docks
+
