@@ -4,10 +4,12 @@
 
     wksviewer descriptors A.obj [B.obj] -o out.npz [--kind wks|hks|shks] [--k 300]
                                         [--energies 100] [--variance 7]
+                                        [--grid OUTDIR/grid.npz]
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ._common import CommandError, add_spectrum_arguments, load_spectra, output_path, write_output
@@ -26,14 +28,17 @@ def register(sub) -> None:
                    help="output .npz file (.npz is added to a name without it)")
     p.add_argument("--kind", choices=("wks", "hks", "shks"), default="wks",
                    help="descriptor: wks (default), hks, or shks (scaled HKS)")
+    p.add_argument("--grid", metavar="GRID.npz",
+                   help="use the energy (or time) grid of a batch output (OUTDIR/grid.npz) "
+                   "instead of the one these meshes share: reproduces that batch's files; "
+                   "--energies and --variance are then the grid's")
     add_spectrum_arguments(p)
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
-    import numpy as np
-
     from ..core import compute_descriptors
+    from ..core.descriptors import descriptor_arrays
 
     if len(args.meshes) > 2:
         raise CommandError(f"give one or two meshes, not {len(args.meshes)}")
@@ -46,21 +51,13 @@ def run(args) -> int:
     output = Path(args.output)
     if not output.name.endswith(".npz"):  # numpy's rule, which this command always followed
         output = output.with_name(output.name + ".npz")
-    output = output_path(output, "-o", inputs=args.meshes)
+    output = output_path(output, "-o", inputs=args.meshes + ([args.grid] if args.grid else []))
+    grid = _batch_grid(args) if args.grid else None
     _, spectra = load_spectra(args.meshes, args.k, args.laplacian, args.solver,
                               cache=not args.no_cache)
-    descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance)
-    arrays = {}
-    for name, values, spectrum in zip("AB", descriptors.values, spectra):
-        arrays[name] = values
-        arrays[f"evals_{name}"] = spectrum.evals
-    if args.kind == "wks":
-        arrays["energies"] = descriptors.grid.energies
-        arrays["sigma"] = np.float64(descriptors.grid.sigma)
-        arrays["delta"] = np.float64(descriptors.grid.delta)
-    else:
-        arrays["times"] = descriptors.grid.times
-    arrays["kind"] = np.str_(args.kind)
+    descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance,
+                                      grid=grid)
+    arrays = descriptor_arrays(descriptors, spectra)
     shapes = ", ".join(f"{n} {arrays[n].shape}" for n in "AB" if n in arrays)
     write_output(output, lambda path: _save(path, arrays), shapes)
     return 0
@@ -73,3 +70,20 @@ def _save(path: Path, arrays: dict) -> None:
 
     with atomic_write(path, "wb") as handle:
         np.savez(handle, **arrays)
+
+
+def _batch_grid(args):
+    """The grid of ``--grid`` for ``--kind``; a warning where the spectra's settings differ
+    from the batch's (the descriptors then are not that batch's)."""
+    from ..core.dataset import DatasetError, read_grid
+
+    try:
+        batch = read_grid(args.grid)
+    except DatasetError as exc:
+        raise CommandError(f"{exc} (--grid)") from None
+    made = batch.settings
+    if (made.k, made.laplacian, made.solver) != (args.k, args.laplacian, args.solver):
+        print(f"wksviewer: warning: {args.grid} was made with --k {made.k} --laplacian "
+              f"{made.laplacian} --solver {made.solver}; these spectra use --k {args.k} "
+              f"--laplacian {args.laplacian} --solver {args.solver}", file=sys.stderr)
+    return batch.for_kind(args.kind)

@@ -24,7 +24,8 @@ from .signatures import (MARGIN, N_ENERGIES, VARIANCE, EnergyGrid, TimeGrid, ene
                          time_grid, wks)
 from .spectrum import Spectrum
 
-__all__ = ["Descriptors", "compute_descriptors", "DESCRIPTOR_KINDS", "DESCRIPTOR_NAMES"]
+__all__ = ["Descriptors", "compute_descriptors", "descriptor_arrays", "DESCRIPTOR_KINDS",
+           "DESCRIPTOR_NAMES"]
 
 DESCRIPTOR_KINDS = ("wks", "hks", "shks")
 DESCRIPTOR_NAMES = {"wks": "WKS", "hks": "HKS", "shks": "scaled HKS"}
@@ -104,7 +105,8 @@ class Descriptors:
 
 def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
                         n_energies: int = N_ENERGIES, variance: float = VARIANCE,
-                        margin: float = MARGIN) -> Descriptors:
+                        margin: float = MARGIN,
+                        grid: EnergyGrid | TimeGrid | None = None) -> Descriptors:
     """Descriptors of ``kind`` for all spectra on one shared grid.
 
     Parameters
@@ -118,14 +120,46 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
     margin : float
         Ends of the energy grid from log E_1 and log E_N, in σ (WKS only; see
         :func:`~wksviewer.core.signatures.energy_grid`).
+    grid : EnergyGrid or TimeGrid, optional
+        Use this grid (an EnergyGrid for the WKS, a TimeGrid for the HKS) instead of the one
+        the spectra share, for instance the grid of a whole data set
+        (:func:`wksviewer.core.dataset.set_grids`); ``n_energies``, ``variance`` and
+        ``margin`` are then not used.
     """
     spectra = list(spectra)
+    if grid is not None and kind in DESCRIPTOR_KINDS:
+        wanted = EnergyGrid if kind == "wks" else TimeGrid
+        if not isinstance(grid, wanted):
+            raise ValueError(f"the {DESCRIPTOR_NAMES[kind]} needs a {wanted.__name__}, "
+                             f"got {type(grid).__name__}")
     if kind == "wks":
-        grid = energy_grid(*spectra, n_energies=n_energies, variance=variance, margin=margin)
+        if grid is None:
+            grid = energy_grid(*spectra, n_energies=n_energies, variance=variance, margin=margin)
         values = tuple(wks(s, grid) for s in spectra)
         return Descriptors(kind, values, grid.energies, "wks", grid.delta, grid)
     if kind in ("hks", "shks"):
-        grid = time_grid(*spectra, n_times=n_energies)
+        if grid is None:
+            grid = time_grid(*spectra, n_times=n_energies)
         values = tuple(hks(s, grid, scaled=(kind == "shks")) for s in spectra)
         return Descriptors(kind, values, grid.log_times, "l2", 1.0, grid)
     raise ValueError(f"unknown descriptor kind {kind!r}; choose from {DESCRIPTOR_KINDS}")
+
+
+def descriptor_arrays(descriptors: Descriptors, spectra: Sequence[Spectrum]) -> dict:
+    """The arrays of a descriptors file (what ``wksviewer descriptors`` and ``batch`` write).
+
+    ``A`` (and ``B``): vertices × M; ``evals_A`` (and ``evals_B``); for the WKS ``energies``,
+    ``sigma``, ``delta``; for the HKS ``times``; ``kind``.
+    """
+    arrays = {}
+    for name, values, spectrum in zip("AB", descriptors.values, spectra):
+        arrays[name] = values
+        arrays[f"evals_{name}"] = spectrum.evals
+    if descriptors.kind == "wks":
+        arrays["energies"] = descriptors.grid.energies
+        arrays["sigma"] = np.float64(descriptors.grid.sigma)
+        arrays["delta"] = np.float64(descriptors.grid.delta)
+    else:
+        arrays["times"] = descriptors.grid.times
+    arrays["kind"] = np.str_(descriptors.kind)
+    return arrays

@@ -17,7 +17,10 @@ import numpy as np
 from .files import atomic_write
 from .mesh import Mesh, MeshError, mesh_from_arrays
 
-__all__ = ["load_mesh", "write_mesh", "MESH_FORMATS"]
+__all__ = ["load_mesh", "write_mesh", "MESH_FORMATS", "READ_FORMATS"]
+
+#: The suffixes of the mesh files :func:`load_mesh` is meant for (what folders are searched for).
+READ_FORMATS = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 
 # Formats read by our own parser (keeps every vertex, in file order).
 _OWN_PARSERS = {".obj"}

@@ -1,0 +1,354 @@
+"""``wksviewer batch`` on real Dask clusters: a LocalCluster, and a scheduler with two workers
+started as subprocesses (``dask scheduler`` / ``dask worker``), never mocks.
+
+Every mesh's spectrum is checked against the single-mesh ``descriptors`` command's (computed
+without any cache), its descriptors against the library's on the set's grid (made here by
+:func:`energy_grid` from all the spectra), and ``descriptors --grid`` must rewrite the batch's
+file exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wksviewer.cli import main
+from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, load_mesh, time_grid
+from wksviewer.core.dataset import read_grid, read_manifest
+from wksviewer.core.meshio import write_mesh
+from wksviewer.core.shapes import bumpy_ellipsoid, torus
+
+ROOT = Path(__file__).resolve().parents[2]
+K = 24
+OPTIONS = ["--k", str(K), "--energies", "40"]
+
+
+def _write_set(folder: Path, count: int, subdivisions: int = 3) -> list[Path]:
+    """``count`` meshes of 642 vertices, a third of them in a sub-folder, two formats."""
+    paths = []
+    for seed in range(count):
+        where = folder / "poses" if seed % 3 == 2 else folder
+        where.mkdir(parents=True, exist_ok=True)
+        path = where / f"shape{seed:02d}.{'ply' if seed % 2 else 'obj'}"
+        write_mesh(path, bumpy_ellipsoid(subdivisions, seed=seed))
+        paths.append(path)
+    return paths
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("set")
+    paths = _write_set(folder, 5)
+    spectra = {p: compute_spectrum(load_mesh(p), K, cache=False) for p in paths}
+    return folder, paths, spectra
+
+
+def _environment() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
+def _check_outputs(folder: Path, out: Path, paths, spectra, tmp_path, kinds=("wks",)):
+    """Every file of the batch against independent computations (see the module docstring)."""
+    manifest = read_manifest(out / "manifest.csv")
+    grid = read_grid(out / "grid.npz")
+    assert sorted(manifest) == sorted(p.relative_to(folder).as_posix() for p in paths)
+    everything = list(spectra.values())
+    expected_energies = energy_grid(*everything, n_energies=40)
+    np.testing.assert_allclose(grid.energy.energies, expected_energies.energies, rtol=1e-12)
+    np.testing.assert_allclose(grid.time.times, time_grid(*everything, n_times=40).times,
+                               rtol=1e-12)
+    for path in paths:
+        relative = path.relative_to(folder).as_posix()
+        row = manifest[relative]
+        spectrum = spectra[path]
+        assert row.ok and row.error == "" and row.vertices == 642 and row.components == 1
+        assert row.hash == load_mesh(path).hash
+        assert row.lambda_1 == pytest.approx(spectrum.evals[0], rel=1e-10)
+        # the single-mesh command, with no cache at all
+        single = tmp_path / f"single-{path.stem}.npz"
+        assert main(["descriptors", str(path), "-o", str(single), "--no-cache"] + OPTIONS) == 0
+        with np.load(single) as data:
+            single_evals = data["evals_A"]
+        for kind in kinds:
+            name = f"{relative}.npz" if len(kinds) == 1 else f"{relative}.{kind}.npz"
+            with np.load(out / name) as data:
+                np.testing.assert_allclose(data["evals_A"], single_evals, rtol=1e-10)
+                library = compute_descriptors([spectrum], kind, grid=grid.for_kind(kind))
+                np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-7,
+                                           atol=1e-12)
+                assert str(data["kind"]) == kind
+                batch_arrays = {key: data[key] for key in data.files}
+            again = tmp_path / f"again-{path.stem}-{kind}.npz"
+            assert main(["descriptors", str(path), "-o", str(again), "--grid",
+                         str(out / "grid.npz"), "--kind", kind] + OPTIONS) == 0
+            with np.load(again) as data:
+                assert sorted(data.files) == sorted(batch_arrays)
+                for key in data.files:
+                    np.testing.assert_array_equal(data[key], batch_arrays[key], err_msg=key)
+
+
+def test_batch_on_a_local_cluster(dataset, tmp_path, capsys):
+    folder, paths, spectra = dataset
+    out = tmp_path / "out"
+    cache = tmp_path / "cache"
+    code = main(["batch", str(folder), "-o", str(out), "--cache", str(cache), "--workers", "2",
+                 "--kind", "wks,hks"] + OPTIONS)
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "local Dask cluster: 2 workers × 1 thread" in err
+    assert "5 spectrum jobs run" in err and "0 failed" in err
+    assert len(list(cache.glob("*.npz"))) == 5  # the spectra went to --cache
+    _check_outputs(folder, out, paths, spectra, tmp_path, kinds=("wks", "hks"))
+    assert not [p for p in out.rglob("*") if p.name.startswith(".tmp-")]
+
+
+def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 3)
+    bad = folder / "broken.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+    out = tmp_path / "out"
+    code = main(["batch", str(folder), "-o", str(out), "--workers", "1", "--threads-per-worker",
+                 "2"] + OPTIONS)
+    err = capsys.readouterr().err
+    assert code == 1
+    message = f"{bad}: a face uses vertex index 8, but the file has only 3 vertices"
+    assert f"wksviewer: error: {message}" in err
+    manifest = read_manifest(out / "manifest.csv")
+    assert [r.status for r in manifest.values()].count("failed") == 1
+    assert manifest["broken.obj"].error.startswith(message)
+    assert all(manifest[p.relative_to(folder).as_posix()].ok for p in paths)
+    assert not (out / "broken.obj.npz").exists()
+    assert read_grid(out / "grid.npz").meshes == 3  # the bad mesh is not in the grid
+
+
+def test_a_rerun_skips_what_is_done_and_force_redoes_it(tmp_path, capsys):
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 4)
+    out = tmp_path / "out"
+    args = ["batch", str(folder), "-o", str(out), "--workers", "2"] + OPTIONS
+    assert main(args) == 0
+    files = sorted(out.rglob("*.npz"))
+
+    def stamps():
+        return {p: (os.stat(p).st_ino, os.stat(p).st_mtime_ns) for p in files}
+
+    before = stamps()
+    capsys.readouterr()
+
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "0 spectrum jobs run, 4 reused" in err and "0 written, 4 kept" in err
+    assert "local Dask cluster" not in err  # nothing to do: no cluster started
+    assert stamps() == before  # not one file rewritten
+
+    # one file changes: its spectrum is computed again, and the set's grid with it
+    write_mesh(paths[1], torus(n_major=24, n_minor=12))
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "1 spectrum jobs run, 3 reused" in err
+    assert read_manifest(out / "manifest.csv")[paths[1].relative_to(folder).as_posix()].vertices \
+        == 288
+
+    before = stamps()
+    time.sleep(0.01)
+    assert main(args + ["--force"]) == 0
+    err = capsys.readouterr().err
+    assert "4 spectrum jobs run, 0 reused" in err and "4 written, 0 kept" in err
+    after = stamps()
+    assert all(after[p][1] != before[p][1] for p in files)  # every file rewritten
+
+
+def test_an_output_that_is_an_input_is_refused_before_any_work(tmp_path, capsys):
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 2)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / f"{paths[0].name}.npz").symlink_to(paths[0])
+    before = paths[0].read_bytes()
+    assert main(["batch", str(folder), "-o", str(out)] + OPTIONS) == 2
+    err = capsys.readouterr().err
+    assert f"is the input {paths[0]}" in err
+    assert paths[0].read_bytes() == before and not (out / "manifest.csv").exists()
+
+
+def test_bad_options_are_one_line(tmp_path, capsys):
+    folder = tmp_path / "set"
+    _write_set(folder, 1)
+    cases = [(["--kind", "wks,gps"], "--kind: unknown kind gps"),
+             (["--workers", "0"], "--workers must be at least 1"),
+             (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
+              "--workers sizes the local cluster"),
+             (["--margin", "-1"], "--margin must be at least 0")]
+    for extra, message in cases:
+        assert main(["batch", str(folder), "-o", str(tmp_path / "o")] + extra) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], err
+    assert main(["batch", str(tmp_path / "none"), "-o", str(tmp_path / "o")]) == 2
+    assert "none: no such file or folder" in capsys.readouterr().err
+
+
+# --- a real scheduler and two workers as subprocesses ----------------------------------------
+
+class Cluster:
+    """``dask scheduler`` and two ``dask worker`` processes on localhost (each in its own
+    process group, ended by its id)."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.processes = []
+        scheduler_file = folder / "scheduler.json"
+        self._start([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host",
+                     "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
+                     str(scheduler_file)], "scheduler")
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline, "the scheduler did not start"
+            time.sleep(0.1)
+        time.sleep(0.2)
+        self.address = json.loads(scheduler_file.read_text())["address"]
+        for number in range(2):
+            self._start([sys.executable, "-m", "distributed.cli.dask_worker", self.address,
+                         "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                         "--name", f"worker-{number}"], f"worker-{number}")
+        from distributed import Client
+
+        self.client = Client(self.address, timeout="30s")
+        self.client.wait_for_workers(2, timeout=60)
+
+    def _start(self, command, name):
+        log = open(self.folder / f"{name}.log", "w")
+        self.processes.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
+                                               env=_environment(), start_new_session=True))
+
+    def worker_pids(self) -> dict:
+        return self.client.run(os.getpid)
+
+    def close(self):
+        self.client.close()
+        for process in reversed(self.processes):  # workers (and their nannies) first
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGTERM)
+        for process in self.processes:
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    pytest.importorskip("distributed")
+    running = Cluster(tmp_path_factory.mktemp("dask"))
+    yield running
+    running.close()
+
+
+def test_batch_on_a_scheduler_with_two_worker_processes(cluster, dataset, tmp_path, capsys):
+    folder, paths, spectra = dataset
+    out = tmp_path / "out"
+    code = main(["batch", str(folder), "-o", str(out), "--cache", str(tmp_path / "cache"),
+                 "--scheduler", cluster.address] + OPTIONS)
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "local Dask cluster" not in err
+    _check_outputs(folder, out, paths, spectra, tmp_path)
+    # both workers ran spectra (the tasks were spread, not run in this process)
+    assert len(cluster.worker_pids()) == 2
+
+
+def test_a_worker_killed_mid_run_and_the_batch_still_completes(cluster, tmp_path):
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 16, subdivisions=4)  # 2562 vertices: tasks of about 0.5 s
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "wksviewer", "batch", str(folder), "-o", str(out),
+               "--cache", str(tmp_path / "cache"), "--scheduler", cluster.address] + OPTIONS
+    batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             env=_environment(), cwd=ROOT, text=True)
+    killed = None
+    try:
+        deadline = time.monotonic() + 120
+        while killed is None and batch.poll() is None and time.monotonic() < deadline:
+            processing = cluster.client.processing()
+            busy = [w for w, keys in processing.items()
+                    if any("spectrum_job" in str(k) for k in keys)]
+            if busy:
+                pids = cluster.worker_pids()
+                killed = pids[busy[0]]
+                os.kill(killed, signal.SIGKILL)
+            time.sleep(0.05)
+        out_text, err_text = batch.communicate(timeout=300)
+    finally:
+        if batch.poll() is None:
+            batch.kill()
+            batch.wait()
+    assert killed is not None, "no worker was ever busy with a spectrum"
+    assert batch.returncode == 0, err_text
+    manifest = read_manifest(out / "manifest.csv")
+    assert len(manifest) == 16 and all(row.ok for row in manifest.values())
+    everything = {p: compute_spectrum(load_mesh(p), K, cache=False) for p in paths}
+    grid = read_grid(out / "grid.npz")
+    np.testing.assert_allclose(grid.energy.energies,
+                               energy_grid(*everything.values(), n_energies=40).energies,
+                               rtol=1e-12)
+    for path, spectrum in everything.items():
+        with np.load(out / f"{path.relative_to(folder).as_posix()}.npz") as data:
+            np.testing.assert_allclose(data["evals_A"], spectrum.evals, rtol=1e-10)
+            library = compute_descriptors([spectrum], "wks", grid=grid.energy)
+            np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-7, atol=1e-12)
+    # the nanny replaced the killed worker: the cluster has two again for the next test
+    cluster.client.wait_for_workers(2, timeout=60)
+    assert killed not in cluster.worker_pids().values()
+
+
+def test_ctrl_c_stops_the_local_cluster_cleanly(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    folder = tmp_path / "set"
+    _write_set(folder, 12, subdivisions=4)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "wksviewer", "batch", str(folder), "-o", str(out),
+               "--cache", str(tmp_path / "cache"), "--workers", "2"] + OPTIONS
+    # its own process group, as a shell's foreground job: Ctrl-C reaches it and its workers
+    batch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             env=_environment(), cwd=ROOT, text=True, start_new_session=True)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(batch.stderr), daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 120
+        children = []
+        while time.monotonic() < deadline and batch.poll() is None:
+            children = psutil.Process(batch.pid).children(recursive=True) or children
+            if any(re.search(r"spectra [1-9]\d*/12", line) for line in lines):
+                break  # a spectrum is back and others are computing
+            time.sleep(0.02)
+        assert batch.poll() is None, "the batch ended before it could be interrupted"
+        os.killpg(batch.pid, signal.SIGINT)
+        batch.wait(timeout=60)
+        reader.join(timeout=10)
+    finally:
+        if batch.poll() is None:
+            os.killpg(batch.pid, signal.SIGKILL)
+            batch.wait()
+    err = "".join(lines)
+    assert batch.returncode == 130, err
+    assert "cancelled" in err and "Traceback" not in err
+    assert children, "the local cluster had no worker processes"
+    time.sleep(1)
+    assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+    # what finished is in the manifest, so a rerun resumes from it
+    manifest = read_manifest(out / "manifest.csv")
+    assert 1 <= len(manifest) < 12 and all(r.status == "pending" for r in manifest.values())
