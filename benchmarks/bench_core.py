@@ -21,9 +21,17 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from wksviewer.core import compute_descriptors, compute_spectrum, wks_distance  # noqa: E402
-from wksviewer.core import distance as distance_module  # noqa: E402
 from wksviewer.core.laplacian import build_operators  # noqa: E402
 from wksviewer.core.shapes import bumpy_torus  # noqa: E402
+
+
+def numpy_wks_distance(query, descriptors, delta):
+    """Eq. (11) in plain numpy float64 (0/0 read as 0): the baseline of the numba kernel."""
+    a, b = query[None, :], descriptors
+    s = a + b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(s > 0, np.abs(a - b) / np.where(s > 0, s, 1), 0)
+    return ratio.sum(axis=1) * delta
 
 
 def timed(function, repeat=1):
@@ -65,14 +73,12 @@ def main() -> None:
         spectra = [spectrum, other_spectrum]
         t_wks, wks_pair = timed(lambda: compute_descriptors(spectra, "wks"), 3)
         t_hks, _ = timed(lambda: compute_descriptors(spectra, "hks"), 3)
-        f32 = [np.ascontiguousarray(v, np.float32) for v in wks_pair.values]
+        f32 = compute_descriptors(spectra, "wks", dtype=np.float32)
         vertex = 17
-        t_pick, _ = timed(lambda: wks_pair.distances(0, vertex, values=f32), 20)
-        distance_module.HAVE_NUMBA, saved = False, distance_module.HAVE_NUMBA
-        try:
-            t_numpy, _ = timed(lambda: wks_pair.distances(0, vertex), 5)
-        finally:
-            distance_module.HAVE_NUMBA = saved
+        t_pick, _ = timed(lambda: f32.distances(0, vertex), 20)
+        query = wks_pair.values[0][vertex]
+        t_numpy, _ = timed(lambda: [numpy_wks_distance(query, v, wks_pair.delta)
+                                    for v in wks_pair.values], 5)
         row = (f"{mesh.n_vertices}", f"{1e3 * t_cotan:.0f} ms", f"{1e3 * t_robust:.0f} ms",
                f"{t_spec:.1f} s", f"{t_eigsh:.1f} s", f"{t_eigsh / t_spec:.1f}×", spectrum.solver,
                f"{1e3 * t_wks / 2:.0f} ms", f"{1e3 * t_hks / 2:.0f} ms", f"{1e3 * t_pick:.1f} ms",

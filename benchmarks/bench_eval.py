@@ -142,7 +142,7 @@ def main(argv=None) -> int:
             evaluation = evaluate_pair(mesh_a, mesh_b, spectrum_a, spectrum_b, truth,
                                        DESCRIPTOR_KINDS, refs,
                                        geodesic=geodesic, n_energies=args.energies,
-                                       variance=args.variance, fps_space="union",
+                                       sigma_steps=args.variance, fps_space="union",
                                        margin=args.margin)
             took = time.perf_counter() - start
             if refs.startswith("fps"):

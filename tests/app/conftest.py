@@ -197,4 +197,4 @@ def core_descriptors(shapes, kind="wks", variance=7.0):
     """The core's float64 descriptors of the teaching shapes."""
     from wksviewer.core import compute_descriptors
 
-    return compute_descriptors(shapes[1], kind, n_energies=100, variance=variance)
+    return compute_descriptors(shapes[1], kind, n_energies=100, sigma_steps=variance)

@@ -66,7 +66,7 @@ def test_find_meshes_says_what_is_wrong(tmp_path):
 def test_the_set_grid_from_eigenvalue_bounds_is_the_grid_of_all_spectra(spectra):
     settings = BatchSettings(k=K, n_energies=60, variance=5.0, margin=1.5)
     grid = set_grids([(s.evals[0], s.evals[-1]) for s in spectra], settings)
-    expected = energy_grid(*spectra, n_energies=60, variance=5.0, margin=1.5)
+    expected = energy_grid(*spectra, n_energies=60, sigma_steps=5.0, margin=1.5)
     np.testing.assert_array_equal(grid.energy.energies, expected.energies)
     assert (grid.energy.sigma, grid.energy.delta, grid.energy.margin) == \
         (expected.sigma, expected.delta, 1.5)
@@ -75,7 +75,7 @@ def test_the_set_grid_from_eigenvalue_bounds_is_the_grid_of_all_spectra(spectra)
     assert grid.energy.log_e1 == np.log(max(s.evals[0] for s in spectra))
     assert grid.energy.log_en == np.log(min(s.evals[-1] for s in spectra))
     # a pair on the set's grid is in general not on the pair's own grid
-    pair = energy_grid(spectra[0], spectra[1], n_energies=60, variance=5.0, margin=1.5)
+    pair = energy_grid(spectra[0], spectra[1], n_energies=60, sigma_steps=5.0, margin=1.5)
     assert not np.array_equal(pair.energies, grid.energy.energies)
 
 
@@ -99,7 +99,7 @@ def test_grid_file_round_trip_and_bad_files(tmp_path, spectra):
     write_grid(path, grid)
     back = read_grid(path)
     assert back.same_as(grid) and back.settings == settings and back.meshes == 4
-    for name in ("sigma", "delta", "log_e1", "log_en", "variance", "margin"):
+    for name in ("sigma", "delta", "log_e1", "log_en", "sigma_steps", "margin"):
         assert getattr(back.energy, name) == getattr(grid.energy, name), name
     assert back.energy.log_e1 == grid.energy.log_e1 and back.energy.e_max == grid.energy.e_max
     assert not back.same_as(set_grids([(s.evals[0], s.evals[-1]) for s in spectra[:2]],

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wksviewer.core import best_matches, compute_descriptors, compute_spectrum, l2_distance, wks_distance
-from wksviewer.core import distance as distance_module
+from wksviewer.core.distance import rank_of
 
 from wksviewer.core.shapes import bumpy_ellipsoid
 
@@ -29,18 +29,35 @@ def test_l2_by_hand():
     np.testing.assert_allclose(l2_distance(query, others, band=slice(0, 2)), [3.0, 0.0])
 
 
+def numpy_wks_distance(query, descriptors, delta, start, stop):
+    """Eq. (11) written plainly in float64, 0/0 read as 0: the kernels' reference."""
+    a = np.asarray(query, np.float64)[None, start:stop]
+    b = np.asarray(descriptors, np.float64)[:, start:stop]
+    s = a + b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(s > 0, np.abs(a - b) / np.where(s > 0, s, 1), 0)
+    return ratio.sum(axis=1) * delta
+
+
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_numba_and_numpy_agree(dtype, monkeypatch):
+def test_parallel_kernels_agree_with_plain_numpy(dtype):
     rng = np.random.default_rng(0)
     values = rng.random((500, 30)).astype(dtype)
     values[:, 5] = 0
     fast = wks_distance(values[3], values, 0.1, band=(2, 20))
     fast_l2 = l2_distance(values[3], values, band=(2, 20))
-    monkeypatch.setattr(distance_module, "HAVE_NUMBA", False)
-    slow = wks_distance(values[3], values, 0.1, band=(2, 20))
-    slow_l2 = l2_distance(values[3], values, band=(2, 20))
+    slow = numpy_wks_distance(values[3], values, 0.1, 2, 20)
+    slow_l2 = np.linalg.norm(values[:, 2:20].astype(np.float64) - values[3, 2:20], axis=1)
     np.testing.assert_allclose(fast, slow, rtol=1e-5)
     np.testing.assert_allclose(fast_l2, slow_l2, rtol=1e-5)
+
+
+def test_rank_counts_the_vertices_ahead_in_distance_then_index_order():
+    d = np.array([5.0, 1.0, np.nan, 0.5, 3.0, 1.0])
+    order = best_matches(d, d.size)
+    assert [rank_of(d, v) for v in order] == list(range(d.size))
+    assert rank_of(d, 3) == 0 and rank_of(d, 1) == 1 and rank_of(d, 5) == 2
+    assert rank_of(d, 2) == 5  # NaN is never ahead of anything
 
 
 def test_best_matches_sorted_and_partial():

@@ -9,7 +9,7 @@ import pytest
 
 from wksviewer.cli import main
 from wksviewer.core import compute_spectrum, mesh_from_arrays
-from wksviewer.core.distance import best_matches, feature_distance
+from wksviewer.core.distance import best_matches, feature_distance, rank_of
 from wksviewer.core.correspondence import Correspondence, GroundTruthError
 from wksviewer.core.evaluation import (DescriptorEvaluation, choose_references, compare_paired, evaluate_pair,
                                      hit_rate_at, hit_rate_curve, match_ranks, parse_references,
@@ -382,20 +382,27 @@ def test_eval_command_rejects_bad_options(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
-def test_parallel_kernel_agrees_with_plain_numpy(monkeypatch):
-    import wksviewer.core.evaluation.ranks as evaluate
+def plain_ranks(values_a, values_b, references, truth, metric, delta, usable):
+    """Ranks and best matches written plainly with numpy and the core's rank convention."""
+    ranks, best = [], []
+    for a in references:
+        d = feature_distance(metric, values_a[a], values_b, delta)
+        d[~usable] = np.inf
+        targets = truth.targets(int(a))
+        t = min(targets, key=lambda j: (d[j], j))
+        ranks.append(rank_of(d, t))
+        best.append(int(np.argmin(d)))
+    return np.array(ranks), np.array(best)
 
-    assert evaluate.HAVE_NUMBA  # numba is a dependency: the two paths must both run here
+
+def test_parallel_kernel_agrees_with_plain_numpy():
     rng = np.random.default_rng(8)
     values_a = rng.integers(1, 4, size=(40, 3)).astype(float)  # positive, with ties
     values_b = rng.integers(1, 4, size=(90, 3)).astype(float)
     truth = Correspondence(rng.integers(-1, 40, size=90), 40)
     refs = np.flatnonzero(truth.has_target)
     usable = rng.random(90) > 0.1
-    fast = [match_ranks(values_a, values_b, refs, truth, m, 0.3, usable_b=usable)
-            for m in ("wks", "l2")]
-    monkeypatch.setattr(evaluate, "HAVE_NUMBA", False)
-    plain = [match_ranks(values_a, values_b, refs, truth, m, 0.3, usable_b=usable)
-             for m in ("wks", "l2")]
-    for (r1, b1), (r2, b2) in zip(fast, plain):
-        assert (r1 == r2).all() and (b1 == b2).all()
+    for metric in ("wks", "l2"):
+        fast = match_ranks(values_a, values_b, refs, truth, metric, 0.3, usable_b=usable)
+        plain = plain_ranks(values_a, values_b, refs, truth, metric, 0.3, usable)
+        assert (fast[0] == plain[0]).all() and (fast[1] == plain[1]).all()

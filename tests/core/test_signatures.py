@@ -28,7 +28,7 @@ def rotation(seed: int = 1) -> np.ndarray:
 
 
 def test_grid_follows_the_papers_rule(spectrum):
-    grid = energy_grid(spectrum, n_energies=100, variance=7)
+    grid = energy_grid(spectrum, n_energies=100, sigma_steps=7)
     log_e1, log_en = np.log(spectrum.evals[0]), np.log(spectrum.evals[-1])
     assert len(grid) == 100
     assert np.isclose(grid.sigma, 7 * grid.delta)
@@ -41,7 +41,7 @@ def test_grid_follows_the_papers_rule(spectrum):
     assert np.isclose(grid.energies[0] - grid.delta / 2, grid.e_min)
     assert np.isclose(grid.energies[-1] + grid.delta / 2, grid.e_max)
     # margin 0: the M cells cover all of [log E_1, log E_N], σ still 7δ
-    whole = energy_grid(spectrum, n_energies=100, variance=7, margin=0)
+    whole = energy_grid(spectrum, n_energies=100, sigma_steps=7, margin=0)
     assert np.isclose(whole.e_min, log_e1) and np.isclose(whole.e_max, log_en)
     assert np.isclose(whole.delta, (log_en - log_e1) / 100)
     assert np.isclose(whole.sigma, 7 * whole.delta)
@@ -64,7 +64,7 @@ def test_wks_mass_identity(spectrum):
 
 
 def test_wks_matches_equation_10_written_out(spectrum):
-    grid = energy_grid(spectrum, n_energies=20, variance=5)
+    grid = energy_grid(spectrum, n_energies=20, sigma_steps=5)
     e = grid.energies[7]
     g = np.exp(-(e - np.log(spectrum.evals)) ** 2 / (2 * grid.sigma ** 2))
     direct = (spectrum.evecs ** 2 @ g) / g.sum()
@@ -126,8 +126,8 @@ def test_invariant_under_rotation_translation_and_scale(mesh, spectrum, kind):
 
 
 def test_bad_grid_arguments(spectrum):
-    with pytest.raises(ValueError, match="variance"):
-        energy_grid(spectrum, variance=0)
+    with pytest.raises(ValueError, match="sigma_steps"):
+        energy_grid(spectrum, sigma_steps=0)
     with pytest.raises(ValueError, match="n_energies"):
         energy_grid(spectrum, n_energies=0)
     with pytest.raises(ValueError, match="margin"):

@@ -24,10 +24,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..core import Descriptors, Mesh, Spectrum, best_matches
-from ..core.signatures import energy_grid, hks_filters, time_grid, wks_filters
+from ..core import Descriptors, Mesh, Spectrum, best_matches, compute_descriptors
 from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
-from ..core.distance import feature_distance
 from ..core.correspondence import GroundTruthError, correspondents, read_ground_truth
 
 __all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "GroundTruthError",
@@ -186,42 +184,11 @@ class Slot:
 
 
 def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
-    """The descriptors of ``compute_descriptors`` in float32, from each slot's cached φ².
-
-    Eqs. (10) and (2–3) are ``φ² @ filters``; the grids and the filters are the core's
-    (:func:`~wksviewer.core.signatures.energy_grid`, :func:`~wksviewer.core.signatures.wks_filters`,
-    …), only the product runs in float32 on the φ² each slot keeps. That makes a σ change about
-    three times cheaper than recomputing φ² in float64 (relative difference ~1e-6, checked in
-    ``tests/app/test_state.py`` against :func:`~wksviewer.core.compute_descriptors`).
-
-    Returns
-    -------
-    Descriptors
-        ``values`` are (n_i, M) float32, one per slot, C-contiguous views of one stacked
-        (Σ n_i, M) array (their ``.base``).
-    """
-    spectra = [s.spectrum for s in slots]
+    """The session's descriptors: :func:`~wksviewer.core.compute_descriptors` in float32 from
+    each slot's cached φ² (a σ change then costs one matrix product per mesh)."""
     p = parameters
-    if p.kind == "wks":
-        grid = energy_grid(*spectra, n_energies=p.n_energies, variance=p.variance)
-        filters = [wks_filters(s.evals, grid) for s in spectra]
-        axis, metric, delta = grid.energies, "wks", grid.delta
-    else:
-        grid = time_grid(*spectra, n_times=p.n_energies)
-        filters = [hks_filters(s.evals, grid, scaled=(p.kind == "shks"),
-                               zero_modes=s.n_components) for s in spectra]
-        axis, metric, delta = grid.log_times, "l2", 1.0
-    # one (n_A + n_B, M) block, each slot's matrix a view of it: a pick then runs one
-    # parallel distance kernel over both meshes instead of two
-    sizes = [spectrum.n_vertices for spectrum in spectra]
-    stacked = np.empty((sum(sizes), axis.shape[0]), np.float32)
-    values, start = [], 0
-    for slot, spectrum, f, n in zip(slots, spectra, filters, sizes):
-        block = stacked[start:start + n]
-        np.matmul(slot.squared32[:, :spectrum.k], f.astype(np.float32), out=block)
-        values.append(block)
-        start += n
-    return Descriptors(p.kind, tuple(values), axis, metric, delta, grid)
+    return compute_descriptors([s.spectrum for s in slots], p.kind, p.n_energies, p.variance,
+                               dtype=np.float32, squared=[s.squared32 for s in slots])
 
 
 def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
@@ -555,22 +522,10 @@ class Session:
         pick = self.pick
         if pick is not None and self.descriptors is not None and self.slots[pick.slot].ready:
             self.counts["distances"] += 1
-            d = self.descriptors
-            start, stop = self.band_columns
-            query = self.slots[pick.slot].values32[pick.vertex]
-            ready = sorted(self._columns, key=self._columns.get)
-            stacked = d.values[0].base
-            if stacked is not None and sum(v.shape[0] for v in d.values) == stacked.shape[0]:
-                together = feature_distance(d.metric, query, stacked, d.delta, (start, stop))
-                offset = 0
-                for slot in ready:
-                    n = self.slots[slot].values32.shape[0]
-                    self.distances[slot] = together[offset:offset + n]
-                    offset += n
-            else:
-                for slot in ready:
-                    self.distances[slot] = feature_distance(
-                        d.metric, query, self.slots[slot].values32, d.delta, (start, stop))
+            together = self.descriptors.distances(self._columns[pick.slot], pick.vertex,
+                                                  self.band_columns)
+            for slot, j in self._columns.items():
+                self.distances[slot] = together[j]
             other = 1 - pick.slot
             if self.distances[other] is not None:
                 k = min(self.parameters.n_matches, self.distances[other].shape[0])

@@ -119,7 +119,8 @@ def run(args) -> int:
                                    geodesic=None if args.geodesic == "none" else args.geodesic,
                                    seed=args.seed, max_percent=args.max_percent,
                                    fps_space=args.fps_space, margin=args.margin,
-                                   n_energies=args.energies, variance=args.variance, progress=bar)
+                                   n_energies=args.energies, sigma_steps=args.variance,
+                                   progress=bar)
     except GroundTruthError as exc:
         raise CommandError(f"{args.gt}: {exc}") from None
     except ValueError as exc:

@@ -221,7 +221,7 @@ def set_grids(bounds: Sequence[tuple[float, float]], settings: BatchSettings) ->
     """
     spectra = [_Bounds(float(a), float(b)) for a, b in bounds]
     energy = energy_grid(*spectra, n_energies=settings.n_energies,
-                         variance=settings.variance, margin=settings.margin)
+                         sigma_steps=settings.variance, margin=settings.margin)
     times = time_grid(*spectra, n_times=settings.n_energies)
     return SetGrid(energy, times, settings, len(spectra))
 
@@ -231,7 +231,7 @@ def write_grid(path: Path, grid: SetGrid) -> None:
     e = grid.energy
     arrays = dict(energies=e.energies, sigma=np.float64(e.sigma), delta=np.float64(e.delta),
                   log_e1=np.float64(e.log_e1), log_en=np.float64(e.log_en),
-                  variance=np.float64(e.variance), margin=np.float64(e.margin),
+                  variance=np.float64(e.sigma_steps), margin=np.float64(e.margin),
                   times=grid.time.times, meshes=np.int64(grid.meshes),
                   settings=np.str_(grid.settings.to_json()))
     _write_atomically(Path(path), lambda out: np.savez(out, **arrays))

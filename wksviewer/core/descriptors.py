@@ -1,7 +1,7 @@
-"""Descriptors of one or two meshes on one shared grid, and distances from a picked vertex.
+"""Descriptors of one or more meshes on one shared grid, and distances from a picked vertex.
 
-This is the small façade the CLI, the app and the evaluation share: it chooses the grid,
-the signature and its distance for a descriptor kind.
+The one descriptor path: the command line, the evaluation and the app all call
+:func:`compute_descriptors`. It chooses the grid, the signature and its distance for a kind:
 
 ========  ===============================  ==========================  ==================
 kind      signature                        axis                        distance
@@ -10,18 +10,23 @@ wks       WKS, eq. (10)                    log energy e                eq. (11)
 hks       HKS, eqs. (2–3)                  log t                       L2
 shks      HKS / heat trace (Sun et al.)    log t                       L2
 ========  ===============================  ==========================  ==================
+
+Eqs. (10) and (2–3) are ``φ² @ filters``. The values of all meshes are rows of one stacked
+(Σ n_i, M) block (:attr:`Descriptors.stacked`), each mesh's matrix a view of it, so that the
+distances from a pick to every vertex of both meshes are one parallel kernel call. The app asks
+for float32 values from the φ² it keeps (a new σ then costs one matrix product per mesh).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Optional, Sequence, Union
 
 import numpy as np
 
 from .distance import best_matches, feature_distance
-from .signatures import (MARGIN, N_ENERGIES, VARIANCE, EnergyGrid, TimeGrid, energy_grid, hks,
-                         time_grid, wks)
+from .signatures import (MARGIN, N_ENERGIES, SIGMA_STEPS, EnergyGrid, TimeGrid, energy_grid,
+                         hks_filters, time_grid, wks_filters)
 from .spectrum import Spectrum
 
 __all__ = ["Descriptors", "compute_descriptors", "descriptor_arrays", "DESCRIPTOR_KINDS",
@@ -38,14 +43,16 @@ class Descriptors:
     Attributes
     ----------
     kind : {"wks", "hks", "shks"}
-    values : tuple of (n_i, M) float64
-        One matrix per spectrum, in the order given.
+    values : tuple of (n_i, M) float64 or float32
+        One matrix per spectrum, in the order given: consecutive row blocks of ``stacked``.
     axis : (M,) float64
         Log energy (WKS) or log time (HKS) of each column.
     metric : {"wks", "l2"}
     delta : float
         Quadrature weight of eq. (11) (δ of the energy grid); 1 for L2.
     grid : EnergyGrid or TimeGrid
+    stacked : (Σ n_i, M) float64 or float32
+        All meshes' values in one C-contiguous block.
     """
 
     kind: str
@@ -53,7 +60,8 @@ class Descriptors:
     axis: np.ndarray
     metric: str
     delta: float
-    grid: object
+    grid: Union[EnergyGrid, TimeGrid]
+    stacked: np.ndarray
 
     @property
     def axis_label(self) -> str:
@@ -79,34 +87,41 @@ class Descriptors:
             return nearest, nearest + 1
         return int(inside[0]), int(inside[-1]) + 1
 
-    def distances(self, source: int, vertex: int, band=None, values=None) -> list[np.ndarray]:
-        """Feature distance from ``vertex`` of mesh ``source`` to every vertex of every mesh.
+    def distances(self, source: int, vertex: int, band=None) -> list[np.ndarray]:
+        """Feature distance from ``vertex`` of mesh ``source`` to every vertex of every mesh:
+        one kernel call over :attr:`stacked`, split per mesh.
 
         Parameters
         ----------
+        source : int
+            Position of the mesh in :attr:`values`.
         band : (start, stop) columns, optional
-        values : sequence of matrices, optional
-            Use these (for instance float32 copies) instead of ``self.values``.
+
+        Returns
+        -------
+        list of (n_i,) float64
         """
-        values = self.values if values is None else values
-        query = values[source][vertex]
-        return [feature_distance(self.metric, query, v, self.delta, band) for v in values]
+        together = feature_distance(self.metric, self.values[source][vertex], self.stacked,
+                                    self.delta, band)
+        ends = np.cumsum([v.shape[0] for v in self.values])[:-1]
+        return np.split(together, ends)
 
     def matches(self, source: int, vertex: int, k: int, band=None, target: int | None = None):
         """Best ``k`` matches of a vertex on ``target`` (the other mesh by default):
         (indices nearest first, their distances)."""
         if target is None:
             target = 1 - source if len(self.values) > 1 else source
-        values = self.values
-        d = feature_distance(self.metric, values[source][vertex], values[target], self.delta, band)
+        d = feature_distance(self.metric, self.values[source][vertex], self.values[target],
+                             self.delta, band)
         best = best_matches(d, k)
         return best, d[best]
 
 
 def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
-                        n_energies: int = N_ENERGIES, variance: float = VARIANCE,
-                        margin: float = MARGIN,
-                        grid: EnergyGrid | TimeGrid | None = None) -> Descriptors:
+                        n_energies: int = N_ENERGIES, sigma_steps: float = SIGMA_STEPS,
+                        margin: float = MARGIN, *, dtype=np.float64,
+                        squared: Optional[Sequence[np.ndarray]] = None,
+                        grid: Union[EnergyGrid, TimeGrid, None] = None) -> Descriptors:
     """Descriptors of ``kind`` for all spectra on one shared grid.
 
     Parameters
@@ -115,34 +130,64 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
     kind : {"wks", "hks", "shks"}
     n_energies : int
         Number of energies (WKS) or times (HKS).
-    variance : float
-        σ as a multiple of δ (WKS only).
+    sigma_steps : float
+        σ as a multiple of the energy step δ (WKS only; the paper's 7).
     margin : float
         Ends of the energy grid from log E_1 and log E_N, in σ (WKS only; see
         :func:`~wksviewer.core.signatures.energy_grid`).
+    dtype : numpy float64 (default) or float32
+        Precision of the values. float32 is what the app's pick path reads (relative
+        difference about 1e-6).
+    squared : sequence of (n_i, ≥ k_i) arrays, optional
+        φ² of each spectrum's eigenvectors, in ``dtype``; only the first k_i columns are read,
+        so they may hold more eigenpairs than the spectrum (the app keeps φ² of the largest
+        spectrum it computed and truncates). Computed here when not given.
     grid : EnergyGrid or TimeGrid, optional
         Use this grid (an EnergyGrid for the WKS, a TimeGrid for the HKS) instead of the one
         the spectra share, for instance the grid of a whole data set
-        (:func:`wksviewer.core.dataset.set_grids`); ``n_energies``, ``variance`` and
+        (:func:`wksviewer.core.dataset.set_grids`); ``n_energies``, ``sigma_steps`` and
         ``margin`` are then not used.
+
+    Returns
+    -------
+    Descriptors
     """
     spectra = list(spectra)
-    if grid is not None and kind in DESCRIPTOR_KINDS:
-        wanted = EnergyGrid if kind == "wks" else TimeGrid
-        if not isinstance(grid, wanted):
-            raise ValueError(f"the {DESCRIPTOR_NAMES[kind]} needs a {wanted.__name__}, "
-                             f"got {type(grid).__name__}")
+    if kind not in DESCRIPTOR_KINDS:
+        raise ValueError(f"unknown descriptor kind {kind!r}; choose from {DESCRIPTOR_KINDS}")
+    dtype = np.dtype(dtype)
+    if dtype not in (np.float32, np.float64):
+        raise ValueError(f"descriptors are float32 or float64, not {dtype}")
+    if squared is not None and len(squared) != len(spectra):
+        raise ValueError(f"squared holds {len(squared)} arrays for {len(spectra)} spectra")
     if kind == "wks":
         if grid is None:
-            grid = energy_grid(*spectra, n_energies=n_energies, variance=variance, margin=margin)
-        values = tuple(wks(s, grid) for s in spectra)
-        return Descriptors(kind, values, grid.energies, "wks", grid.delta, grid)
-    if kind in ("hks", "shks"):
+            grid = energy_grid(*spectra, n_energies=n_energies, sigma_steps=sigma_steps,
+                               margin=margin)
+        elif not isinstance(grid, EnergyGrid):
+            raise ValueError(f"the WKS needs an EnergyGrid, got {type(grid).__name__}")
+        filters = [wks_filters(s.evals, grid) for s in spectra]
+        axis, metric, delta = grid.energies, "wks", grid.delta
+    else:
         if grid is None:
             grid = time_grid(*spectra, n_times=n_energies)
-        values = tuple(hks(s, grid, scaled=(kind == "shks")) for s in spectra)
-        return Descriptors(kind, values, grid.log_times, "l2", 1.0, grid)
-    raise ValueError(f"unknown descriptor kind {kind!r}; choose from {DESCRIPTOR_KINDS}")
+        elif not isinstance(grid, TimeGrid):
+            raise ValueError(f"the {DESCRIPTOR_NAMES[kind]} needs a TimeGrid, got "
+                             f"{type(grid).__name__}")
+        filters = [hks_filters(s.evals, grid, scaled=(kind == "shks"),
+                               zero_modes=s.n_components) for s in spectra]
+        axis, metric, delta = grid.log_times, "l2", 1.0
+    sizes = [s.n_vertices for s in spectra]
+    stacked = np.empty((sum(sizes), axis.shape[0]), dtype)
+    values, start = [], 0
+    for number, (spectrum, f, n) in enumerate(zip(spectra, filters, sizes)):
+        block = stacked[start:start + n]
+        phi2 = (np.square(spectrum.evecs, dtype=dtype) if squared is None
+                else squared[number][:, :spectrum.k])
+        np.matmul(phi2, f.astype(dtype, copy=False), out=block)
+        values.append(block)
+        start += n
+    return Descriptors(kind, tuple(values), axis, metric, float(delta), grid, stacked)
 
 
 def descriptor_arrays(descriptors: Descriptors, spectra: Sequence[Spectrum]) -> dict:

@@ -5,52 +5,48 @@
 * :func:`l2_distance` is the Euclidean distance over the same band (used for the HKS, as in
   Sun et al.).
 
-Both take the descriptor of one query point and a matrix of descriptors, and run in parallel
-with numba when it is installed (numpy otherwise). Pass float32 matrices for speed: the pick
-path in the app does.
+Both take the descriptor of one query point and a matrix of descriptors and run in parallel
+(numba); a float32 matrix is computed in float32 (the pick path in the app passes one).
+:func:`rank_of` is the project's one rank convention: the number of vertices ahead of a vertex
+in (distance, index) order, 0 for the best match (the app shows rank + 1).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-__all__ = ["wks_distance", "l2_distance", "feature_distance", "best_matches", "band_slice",
-           "METRICS"]
+__all__ = ["wks_distance", "l2_distance", "feature_distance", "best_matches", "rank_of",
+           "band_slice", "METRICS"]
 
 METRICS = ("wks", "l2")
 
-try:  # numba is a dependency, but a broken install must not take the package down
-    import numba
+# Descriptors are non-negative and finite, so fastmath is safe, and adding a tiny to the
+# denominator instead of branching on a + b > 0 gives 0 for 0/0 while letting the loop
+# vectorize. The accumulator takes the input's precision (query[start] - query[start] is a
+# typed zero): float32 in, float32 sums.
+@numba.njit(parallel=True, fastmath=True, cache=True)
+def _wks_kernel(query, descriptors, start, stop, delta, out):
+    n = descriptors.shape[0]
+    tiny = np.float32(1e-30)  # float32 keeps float32 input in float32 arithmetic
+    for i in numba.prange(n):
+        total = query[start] - query[start]
+        for j in range(start, stop):
+            a = query[j]
+            b = descriptors[i, j]
+            total += abs(a - b) / (a + b + tiny)
+        out[i] = total * delta
 
-    # Descriptors are non-negative and finite, so fastmath is safe, and adding a tiny to the
-    # denominator instead of branching on a + b > 0 gives 0 for 0/0 while letting the loop
-    # vectorize (1.8× faster here). The accumulator takes the input's precision
-    # (query[start] - query[start] is a typed zero): float32 in, float32 sums.
-    @numba.njit(parallel=True, fastmath=True, cache=True)
-    def _wks_kernel(query, descriptors, start, stop, delta, out):
-        n = descriptors.shape[0]
-        tiny = np.float32(1e-30)  # float32 keeps float32 input in float32 arithmetic
-        for i in numba.prange(n):
-            total = query[start] - query[start]
-            for j in range(start, stop):
-                a = query[j]
-                b = descriptors[i, j]
-                total += abs(a - b) / (a + b + tiny)
-            out[i] = total * delta
 
-    @numba.njit(parallel=True, fastmath=True, cache=True)
-    def _l2_kernel(query, descriptors, start, stop, out):
-        n = descriptors.shape[0]
-        for i in numba.prange(n):
-            total = query[start] - query[start]
-            for j in range(start, stop):
-                d = query[j] - descriptors[i, j]
-                total += d * d
-            out[i] = np.sqrt(total)
-
-    HAVE_NUMBA = True
-except Exception:  # pragma: no cover - exercised only without numba
-    HAVE_NUMBA = False
+@numba.njit(parallel=True, fastmath=True, cache=True)
+def _l2_kernel(query, descriptors, start, stop, out):
+    n = descriptors.shape[0]
+    for i in numba.prange(n):
+        total = query[start] - query[start]
+        for j in range(start, stop):
+            d = query[j] - descriptors[i, j]
+            total += d * d
+        out[i] = np.sqrt(total)
 
 
 def band_slice(n: int, band: slice | tuple[int, int] | None) -> tuple[int, int]:
@@ -103,28 +99,18 @@ def wks_distance(query: np.ndarray, descriptors: np.ndarray, delta: float = 1.0,
     """
     query, descriptors = _prepare(query, descriptors)
     start, stop = band_slice(descriptors.shape[1], band)
-    if HAVE_NUMBA:
-        out = np.empty(descriptors.shape[0], np.float64)
-        _wks_kernel(query, descriptors, start, stop, float(delta), out)
-        return out
-    a = query[start:stop][None, :]
-    b = descriptors[:, start:stop]
-    s = a + b
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.where(s > 0, np.abs(a - b) / np.where(s > 0, s, 1), 0)
-    return ratio.sum(axis=1, dtype=np.float64) * float(delta)
+    out = np.empty(descriptors.shape[0], np.float64)
+    _wks_kernel(query, descriptors, start, stop, float(delta), out)
+    return out
 
 
 def l2_distance(query: np.ndarray, descriptors: np.ndarray, band=None) -> np.ndarray:
     """Euclidean distance from one descriptor to many over a band of columns. (n,) float64."""
     query, descriptors = _prepare(query, descriptors)
     start, stop = band_slice(descriptors.shape[1], band)
-    if HAVE_NUMBA:
-        out = np.empty(descriptors.shape[0], np.float64)
-        _l2_kernel(query, descriptors, start, stop, out)
-        return out
-    d = descriptors[:, start:stop] - query[start:stop][None, :]
-    return np.sqrt(np.einsum("ij,ij->i", d, d, dtype=np.float64))
+    out = np.empty(descriptors.shape[0], np.float64)
+    _l2_kernel(query, descriptors, start, stop, out)
+    return out
 
 
 def feature_distance(metric: str, query, descriptors, delta: float = 1.0, band=None):
@@ -154,3 +140,14 @@ def best_matches(distances: np.ndarray, k: int) -> np.ndarray:
         part = np.arange(n)
     order = np.lexsort((part, distances[part]))  # ties broken by index: deterministic
     return part[order].astype(np.int64)
+
+
+def rank_of(distances: np.ndarray, vertex: int) -> int:
+    """The rank of ``vertex`` among all vertices in (distance, index) order: how many come
+    before it, 0 when it is the best match (the order of :func:`best_matches`; NaN distances
+    count as +∞)."""
+    distances = np.asarray(distances)
+    if np.isnan(distances).any():
+        distances = np.where(np.isnan(distances), np.inf, distances)
+    mine = distances[vertex]
+    return int(np.count_nonzero(distances < mine) + np.count_nonzero(distances[:vertex] == mine))

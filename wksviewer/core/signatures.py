@@ -2,7 +2,8 @@
 
 Energy grid (paper Sec. 2.3), our reading of its circular definition: with
 ``e_min = log E_1 + 2σ``, ``e_max = log E_N − 2σ``, ``δ = (e_max − e_min)/M`` and ``σ = vδ``
-(v = 7 in the paper), solving gives ``δ = (log E_N − log E_1)/(M + 4v)``. The interval
+(v = 7 in the paper: ``sigma_steps``, σ in energy steps), solving gives
+``δ = (log E_N − log E_1)/(M + 4v)``. The interval
 [e_min, e_max] is cut into M cells of width δ and the energies are the cell centres, so
 eq. (11) integrated by the midpoint rule is ``Σ_e |…|·δ``.
 
@@ -25,12 +26,33 @@ import numpy as np
 from .spectrum import Spectrum
 
 __all__ = ["EnergyGrid", "TimeGrid", "energy_grid", "time_grid", "wks", "wks_filters",
-           "hks", "hks_filters", "N_ENERGIES", "VARIANCE", "MARGIN"]
+           "hks", "hks_filters", "N_ENERGIES", "SIGMA_STEPS", "MARGIN", "N_ENERGIES_RANGE",
+           "SIGMA_STEPS_RANGE", "MARGIN_RANGE", "check_grid_parameters"]
 
+#: M, the number of energies (or times), and the values it may take.
 N_ENERGIES = 100
-VARIANCE = 7.0
+N_ENERGIES_RANGE = (1, 1000)
+#: σ of the WKS filters in energy steps δ (the paper's 7), and the values it may take: below 1
+#: a filter is narrower than the spacing of the energies, above 50 one spans most of them.
+SIGMA_STEPS = 7.0
+SIGMA_STEPS_RANGE = (1.0, 50.0)
 #: Distance of the grid's ends from log E_1 and log E_N, in σ (the paper's 2).
 MARGIN = 2.0
+MARGIN_RANGE = (0.0, 10.0)
+
+
+def check_grid_parameters(n_energies: int = N_ENERGIES, sigma_steps: float = SIGMA_STEPS,
+                          margin: float = MARGIN) -> None:
+    """ValueError naming the parameter and its allowed range, for M, σ/δ and the margin
+    (NaN and ∞ are outside every range)."""
+    low, high = N_ENERGIES_RANGE
+    if isinstance(n_energies, bool) or int(n_energies) != n_energies or \
+            not low <= n_energies <= high:
+        raise ValueError(f"n_energies must be an integer from {low} to {high}, got {n_energies}")
+    for name, value, (low, high) in (("sigma_steps (σ/δ)", sigma_steps, SIGMA_STEPS_RANGE),
+                                     ("margin", margin, MARGIN_RANGE)):
+        if not low <= value <= high:
+            raise ValueError(f"{name} must be from {low:g} to {high:g}, got {value}")
 
 
 @dataclass(frozen=True)
@@ -42,12 +64,12 @@ class EnergyGrid:
     energies : (M,) float64
         Log-energies e (cell centres), ascending.
     sigma : float
-        Width of the log-normal energy filters, in log-energy units (σ = variance·δ).
+        Width of the log-normal energy filters, in log-energy units (σ = sigma_steps·δ).
     delta : float
         Spacing of the energies (the quadrature weight of eq. 11).
     log_e1, log_en : float
         The log of the first and last eigenvalues the grid was built from.
-    variance : float
+    sigma_steps : float
         σ as a multiple of δ.
     margin : float
         e_min − log E_1 = log E_N − e_max, in σ.
@@ -58,7 +80,7 @@ class EnergyGrid:
     delta: float
     log_e1: float
     log_en: float
-    variance: float
+    sigma_steps: float
     margin: float = MARGIN
 
     @property
@@ -103,7 +125,7 @@ def _common_range(spectra) -> tuple[float, float]:
 
 
 def energy_grid(*spectra: Spectrum, n_energies: int = N_ENERGIES,
-                variance: float = VARIANCE, margin: float = MARGIN) -> EnergyGrid:
+                sigma_steps: float = SIGMA_STEPS, margin: float = MARGIN) -> EnergyGrid:
     """The energy grid of Sec. 2.3, shared by all given spectra.
 
     Parameters
@@ -112,26 +134,21 @@ def energy_grid(*spectra: Spectrum, n_energies: int = N_ENERGIES,
         One or more spectra; the grid lies inside every one's eigenvalue range.
     n_energies : int
         M, the number of energies.
-    variance : float
-        σ as a multiple of δ.
+    sigma_steps : float
+        σ as a multiple of δ (the paper's 7).
     margin : float
         e_min = log E_1 + margin·σ and e_max = log E_N − margin·σ: 2 in the paper's text,
         0 for the whole range (close to the authors' public code).
     """
-    if n_energies < 1:
-        raise ValueError(f"n_energies must be at least 1, got {n_energies}")
-    if variance <= 0:
-        raise ValueError(f"variance must be positive, got {variance}")
-    if margin < 0:
-        raise ValueError(f"margin must be at least 0, got {margin}")
+    check_grid_parameters(n_energies, sigma_steps, margin)
     first, last = _common_range(spectra)
     log_e1, log_en = np.log(first), np.log(last)
-    delta = (log_en - log_e1) / (n_energies + 2 * margin * variance)
-    sigma = variance * delta
+    delta = (log_en - log_e1) / (n_energies + 2 * margin * sigma_steps)
+    sigma = sigma_steps * delta
     e_min = log_e1 + margin * sigma
     energies = e_min + delta * (np.arange(n_energies) + 0.5)
     return EnergyGrid(energies, float(sigma), float(delta), float(log_e1), float(log_en),
-                      float(variance), float(margin))
+                      float(sigma_steps), float(margin))
 
 
 def wks_filters(evals: np.ndarray, grid: EnergyGrid) -> np.ndarray:
@@ -166,6 +183,9 @@ def wks(spectrum: Spectrum, grid: EnergyGrid) -> np.ndarray:
 def time_grid(*spectra: Spectrum, n_times: int = N_ENERGIES) -> TimeGrid:
     """Sun et al.'s time range, shared by all given spectra (λ_1 the largest first
     eigenvalue, λ_max the smallest last one)."""
+    low, high = N_ENERGIES_RANGE
+    if isinstance(n_times, bool) or int(n_times) != n_times or not low <= n_times <= high:
+        raise ValueError(f"n_times must be an integer from {low} to {high}, got {n_times}")
     first, last = _common_range(spectra)
     times = np.geomspace(4 * np.log(10) / last, 4 * np.log(10) / first, n_times)
     return TimeGrid(times)

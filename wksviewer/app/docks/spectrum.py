@@ -77,7 +77,7 @@ class SpectrumDock(Dock):
                 time = d.grid
                 # the WKS filters of the paper's σ, for comparison with the HKS's
                 grid = energy_grid(*spectra, n_energies=s.parameters.n_energies,
-                                   variance=s.parameters.variance)
+                                   sigma_steps=s.parameters.variance)
                 energies = grid.energies[band_samples(len(grid), None)]
                 sigma = grid.sigma
             times = time.times[band_samples(len(time), None, at_most=7)]

@@ -16,7 +16,7 @@ from ..descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES, compute_descriptor
 from ..geodesic import GEODESIC_NAMES, GeodesicSolver
 from ..mesh import Mesh
 from ..progress import CancelFn, ProgressFn, check_cancel, sub_progress
-from ..signatures import MARGIN
+from ..signatures import MARGIN, SIGMA_STEPS
 from ..spectrum import Spectrum
 from .metrics import DescriptorEvaluation, geodesic_errors
 from .ranks import match_ranks
@@ -37,7 +37,7 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
                   truth: Correspondence, kinds: Sequence[str] = DESCRIPTOR_KINDS,
                   references: ReferenceSpec | str = "fps:100", geodesic: Optional[str] = "heat",
                   seed: int = 0, max_percent: float = 5.0, n_energies: int = 100,
-                  variance: float = 7.0, fps_space: Optional[str] = None,
+                  sigma_steps: float = SIGMA_STEPS, fps_space: Optional[str] = None,
                   margin: float = MARGIN,
                   progress: Optional[ProgressFn] = None,
                   cancel: Optional[CancelFn] = None) -> Evaluation:
@@ -57,7 +57,7 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
         How geodesic errors are measured; ``None`` skips them (errors are then NaN).
     max_percent : float
         The hit-rate curve runs over k = 1..round(max_percent·N_B/100).
-    n_energies, variance, margin
+    n_energies, sigma_steps, margin
         Descriptor grid (see :func:`~wksviewer.core.descriptors.compute_descriptors`).
     fps_space : {"own", "union", "wks", "hks", "shks"}, optional
         Where ``fps`` references are sampled. ``"own"`` (or None): each kind in its own feature
@@ -89,7 +89,7 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
                               0.1 * share * (number + 1) / len(kinds))
         report(0.0, f"{DESCRIPTOR_NAMES[kind]} descriptors")
         descriptors[kind] = compute_descriptors([spectrum_a, spectrum_b], kind, n_energies,
-                                                variance, margin)
+                                                sigma_steps, margin)
         check_cancel(cancel)
     own: dict[str, np.ndarray] = {}
     shared_refs = None
@@ -97,7 +97,7 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
         shared_refs = choose_references(spec, None, candidates, seed=seed)
     elif fps_space in DESCRIPTOR_KINDS:
         space = descriptors[fps_space] if fps_space in descriptors else \
-            compute_descriptors([spectrum_a, spectrum_b], fps_space, n_energies, variance,
+            compute_descriptors([spectrum_a, spectrum_b], fps_space, n_energies, sigma_steps,
                                 margin)
         shared_refs = choose_references(spec, space.values[0], candidates, space.metric,
                                         space.delta, seed, cancel)

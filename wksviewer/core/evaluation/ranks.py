@@ -10,68 +10,65 @@ from __future__ import annotations
 
 from typing import Optional
 
+import numba
 import numpy as np
 
 from ..correspondence import Correspondence
-from ..distance import band_slice, feature_distance
+from ..distance import band_slice
 from ..progress import CancelFn, ProgressFn, check_cancel
 
 __all__ = ["match_ranks"]
 
 
-try:  # numba is a dependency; without it the loop below runs one reference at a time
-    import numba
+import numba
 
-    @numba.njit(inline="always")
-    def _distance(query, row, is_wks, start, stop, delta):
-        # the same arithmetic, in the same order, as the kernels of distance.py
-        total = 0.0
-        if is_wks:
-            for j in range(start, stop):
-                a = query[j]
-                b = row[j]
-                s = a + b
-                if s > 0:
-                    total += abs(a - b) / s
-            return total * delta
+@numba.njit(inline="always")
+def _distance(query, row, is_wks, start, stop, delta):
+    # the same arithmetic, in the same order, as the kernels of distance.py
+    total = 0.0
+    if is_wks:
         for j in range(start, stop):
-            d = query[j] - row[j]
-            total += d * d
-        return np.sqrt(total)
+            a = query[j]
+            b = row[j]
+            s = a + b
+            if s > 0:
+                total += abs(a - b) / s
+        return total * delta
+    for j in range(start, stop):
+        d = query[j] - row[j]
+        total += d * d
+    return np.sqrt(total)
 
-    @numba.njit(parallel=True, cache=True)
-    def _rank_kernel(values_a, values_b, references, target_start, targets, usable, is_wks,
-                     start, stop, delta, ranks, best):
-        n = values_b.shape[0]
-        for r in numba.prange(references.shape[0]):
-            query = values_a[references[r]]
-            # the true counterpart that comes first in (distance, index) order
-            dt = np.inf
-            t = n
-            for p in range(target_start[r], target_start[r + 1]):
-                j = targets[p]
-                d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
-                    else np.inf
-                if d < dt or (d == dt and j < t):
-                    dt = d
-                    t = j
-            ahead = 0
-            nearest = np.inf
-            nearest_index = 0
-            for j in range(n):
-                d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
-                    else np.inf
-                if d < dt or (d == dt and j < t):
-                    ahead += 1
-                if d < nearest:
-                    nearest = d
-                    nearest_index = j
-            ranks[r] = ahead
-            best[r] = nearest_index
 
-    HAVE_NUMBA = True
-except Exception:  # pragma: no cover - exercised only without numba
-    HAVE_NUMBA = False
+@numba.njit(parallel=True, cache=True)
+def _rank_kernel(values_a, values_b, references, target_start, targets, usable, is_wks,
+                 start, stop, delta, ranks, best):
+    n = values_b.shape[0]
+    for r in numba.prange(references.shape[0]):
+        query = values_a[references[r]]
+        # the true counterpart that comes first in (distance, index) order
+        dt = np.inf
+        t = n
+        for p in range(target_start[r], target_start[r + 1]):
+            j = targets[p]
+            d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
+                else np.inf
+            if d < dt or (d == dt and j < t):
+                dt = d
+                t = j
+        ahead = 0
+        nearest = np.inf
+        nearest_index = 0
+        for j in range(n):
+            d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
+                else np.inf
+            if d < dt or (d == dt and j < t):
+                ahead += 1
+            if d < nearest:
+                nearest = d
+                nearest_index = j
+        ranks[r] = ahead
+        best[r] = nearest_index
 
 
 def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarray,
@@ -122,22 +119,11 @@ def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarr
         if progress:
             progress(first / max(references.shape[0], 1), "matching reference points")
         chunk = slice(first, first + block)
-        if HAVE_NUMBA:
-            found = lists[chunk]
-            target_start = np.concatenate([[0], np.cumsum([f.size for f in found])]).astype(np.int64)
-            _rank_kernel(values_a, values_b, references[chunk], target_start,
-                         np.concatenate(found).astype(np.int64), usable, metric == "wks",
-                         start, stop, float(delta), ranks[chunk], best[chunk])
-            continue
-        index = np.arange(n_b)
-        for row in range(first, min(first + block, references.shape[0])):
-            d = feature_distance(metric, values_a[references[row]], values_b, delta, band)
-            d[~usable] = np.inf
-            targets = lists[row]
-            t = targets[np.lexsort((targets, d[targets]))[0]]
-            dt = d[t]
-            ranks[row] = np.count_nonzero(d < dt) + np.count_nonzero((d == dt) & (index < t))
-            best[row] = int(np.argmin(d))  # argmin takes the lowest index among ties
+        found = lists[chunk]
+        target_start = np.concatenate([[0], np.cumsum([f.size for f in found])]).astype(np.int64)
+        _rank_kernel(values_a, values_b, references[chunk], target_start,
+                     np.concatenate(found).astype(np.int64), usable, metric == "wks",
+                     start, stop, float(delta), ranks[chunk], best[chunk])
     if progress:
         progress(1.0, "matching reference points")
     return ranks, best
