@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from wksviewer.app.session import (GroundTruthError, Parameters, Session, fast_descriptors,
-                                 load_correspondence)
+from wksviewer.app.session import Parameters, Session, fast_descriptors
+from wksviewer.core.correspondence import Correspondence, CorrespondenceError
+from wksviewer.core.distance import rank_of
 from wksviewer.core import compute_descriptors, load_mesh
 
 
@@ -132,14 +133,14 @@ def test_true_correspondent_by_vertex_order_and_by_file(session, tmp_path):
     session.set_pick(0, 11)
     assert session.true_correspondent() == 11
     info = session.summary()
-    assert info["true_rank"] == int((session.distances[1] < session.distances[1][11]).sum()) + 1
+    assert info["true_rank"] == rank_of(session.distances[1], 11)  # 0 = the best match
     session.set_parameters(vertex_order=False)
     assert session.true_correspondent() is None
     n = session.slots[0].mesh.n_vertices
     source_of_target = np.roll(np.arange(n), 5)  # line j: the vertex of A that B's j is
     path = tmp_path / "map.txt"
     path.write_text("\n".join(str(i) for i in source_of_target))
-    session.set_correspondence(load_correspondence(path, n, n), str(path))
+    session.set_correspondence(Correspondence.read(path, n, n).source_of_target, str(path))
     assert session.true_correspondent() == int(np.flatnonzero(source_of_target == 11)[0]) == 16
     session.set_pick(1, 30)
     assert session.true_correspondent() == source_of_target[30] == 25
@@ -210,30 +211,10 @@ def test_a_ground_truth_belongs_to_its_meshes(session, meshes):
     assert session.correspondence is not None and session.correspondence_path == "map.txt"
     session.set_mesh(1, session.slots[0].mesh)  # another mesh, with fitting vertex counts
     assert session.correspondence is None and session.correspondence_path is None
-    with pytest.raises(GroundTruthError, match="has 3 entries, but B has"):
+    with pytest.raises(CorrespondenceError, match="has 3 entries, but B has"):
         session.set_correspondence(np.arange(3))
-    with pytest.raises(GroundTruthError, match="-1 \\(none\\)"):
+    with pytest.raises(CorrespondenceError, match="-1 \\(none\\)"):
         session.set_correspondence(np.full(n, n))
-
-
-def test_correspondence_file_errors_name_the_file(tmp_path):
-    path = tmp_path / "bad.txt"
-    path.write_text("0\n1\nx\n")
-    with pytest.raises(GroundTruthError, match="bad.txt: line 3"):
-        load_correspondence(path, 3, 3)
-    path.write_text("0\n1\n")
-    with pytest.raises(GroundTruthError) as info:  # n_A = 2 would fit; n_B = 3 lines are due
-        load_correspondence(path, 2, 3)
-    assert str(info.value).startswith(str(path))
-    assert "holds 2 indices, but the mesh has 3 vertices (one line per vertex of B" in \
-        str(info.value)
-    path.write_text("0\n1\n3\n")
-    with pytest.raises(GroundTruthError, match="line 3: vertex 3, but the source mesh has only 3"):
-        load_correspondence(path, 3, 3)
-    path.write_text("0\n-1\n2\n")
-    assert load_correspondence(path, 3, 3).tolist() == [0, -1, 2]
-    with pytest.raises(GroundTruthError, match="missing.txt: no such file"):
-        load_correspondence(tmp_path / "missing.txt", 3, 3)
 
 
 def test_one_mesh_alone_colors_itself(meshes, spectra):

@@ -88,7 +88,7 @@ def test_compute_descriptors_on_a_given_grid(spectra):
     assert h.grid is grid.time and h.values[0].shape == (spectra[0].n_vertices, 100)
     with pytest.raises(ValueError, match="needs a TimeGrid"):
         compute_descriptors([spectra[0]], "hks", grid=grid.energy)
-    with pytest.raises(ValueError, match="needs a EnergyGrid"):
+    with pytest.raises(ValueError, match="needs an EnergyGrid"):
         compute_descriptors([spectra[0]], "wks", grid=TimeGrid(np.ones(3)))
 
 

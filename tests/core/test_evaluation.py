@@ -10,7 +10,7 @@ import pytest
 from wksviewer.cli import main
 from wksviewer.core import compute_spectrum, mesh_from_arrays
 from wksviewer.core.distance import best_matches, feature_distance, rank_of
-from wksviewer.core.correspondence import Correspondence, GroundTruthError
+from wksviewer.core.correspondence import Correspondence, CorrespondenceError
 from wksviewer.core.evaluation import (DescriptorEvaluation, choose_references, compare_paired, evaluate_pair,
                                      hit_rate_at, hit_rate_curve, match_ranks, parse_references,
                                      princeton_curve, standard_error)
@@ -141,7 +141,7 @@ def test_ground_truth_file(tmp_path):
 def test_bad_ground_truth_file_names_file_and_problem(tmp_path, text, message):
     path = tmp_path / "gt.txt"
     path.write_text(text)
-    with pytest.raises(GroundTruthError) as info:
+    with pytest.raises(CorrespondenceError) as info:
         Correspondence.read(path, 3, 3)
     assert str(path) in str(info.value) and message in str(info.value)
 
@@ -151,7 +151,8 @@ def test_evaluation_reads_ground_truth_with_the_perturb_reader(tmp_path):
     from wksviewer.core import correspondence
     from wksviewer.core.mesh import MeshError
 
-    assert issubclass(GroundTruthError, MeshError) and issubclass(GroundTruthError, ValueError)
+    assert issubclass(CorrespondenceError, ValueError) and not issubclass(CorrespondenceError,
+                                                                          MeshError)
     truth = np.array([3, -1, 0, 2, 2], dtype=np.int64)
     path = tmp_path / "b.gt.txt"
     correspondence.write_ground_truth(path, truth)
@@ -160,7 +161,7 @@ def test_evaluation_reads_ground_truth_with_the_perturb_reader(tmp_path):
 
 
 def test_identity_needs_equal_counts():
-    with pytest.raises(GroundTruthError, match="equal vertex counts"):
+    with pytest.raises(CorrespondenceError, match="equal vertex counts"):
         Correspondence.identity(5, 6)
 
 

@@ -185,3 +185,26 @@ def test_dense_map_follows_a_permutation(bumpy):
     g_b = unit_geodesics(other, np.argsort(perm)[sources], "graph")
     mapped = dense_map(g_a, g_b)
     assert (perm[mapped] == np.arange(mesh.n_vertices)).all()
+
+
+def test_match_pair_of_a_shuffled_copy_is_exact_and_judged_only_with_a_complete_truth():
+    from wksviewer.core.correspondence import Correspondence
+    from wksviewer.core.matching import match_pair
+
+    mesh = bumpy_ellipsoid(3)
+    perm = np.random.default_rng(2).permutation(mesh.n_vertices)  # B's j is A's perm[j]
+    inverse = np.argsort(perm)
+    other = mesh_from_arrays(mesh.vertices[perm], inverse[mesh.faces])
+    d = compute_descriptors([compute_spectrum(mesh, 40), compute_spectrum(other, 40)])
+    truth = Correspondence(perm, mesh.n_vertices)
+    pair = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4,
+                      truth=truth)
+    assert len(pair.matching) == 15
+    assert (inverse[pair.matching.source] == pair.matching.target).all()
+    assert np.allclose(pair.errors, 0)
+    partial = perm.copy()
+    partial[0] = -1  # one vertex of A without a correspondent: the pairs are not judged
+    unjudged = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4,
+                          truth=Correspondence(partial, mesh.n_vertices))
+    assert unjudged.errors is None
+    assert (unjudged.matching.target == pair.matching.target).all()

@@ -12,8 +12,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from wksviewer.cli import main
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh, mesh_from_arrays
-from wksviewer.core.correspondence import (GroundTruthError, correspondents, ground_truth_path,
-                                           read_ground_truth, write_ground_truth)
+from wksviewer.core.correspondence import (CorrespondenceError, ground_truth_path, read_ground_truth,
+                                           write_ground_truth)
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.perturb import (
     BRIDGE_COUNT, HOLE_COUNT, LOCAL_SCALE, MICRO_FRACTION, NOISE_SIGMA, PERTURBATIONS,
@@ -312,9 +312,11 @@ def test_every_kind_at_strength_five_still_has_a_spectrum_and_descriptors(tube, 
 
 # ---------------------------------------------------------------------------- maps and files
 
-def test_correspondents_is_the_inverse_map():
+def test_the_inverse_of_a_perturbation_map():
+    from wksviewer.core.correspondence import Correspondence
+
     truth = np.array([4, -1, 0, 4, 2])
-    assert correspondents(truth, 6).tolist() == [2, -1, 4, -1, 0, -1]
+    assert Correspondence(truth, 6).target_of_source().tolist() == [2, -1, 4, -1, 0, -1]
 
 
 def test_ground_truth_round_trip_and_clear_errors(tmp_path):
@@ -336,10 +338,10 @@ def test_ground_truth_round_trip_and_clear_errors(tmp_path):
     for name, (text, message) in cases.items():
         if text is not None:
             (tmp_path / name).write_text(text)
-        with pytest.raises(GroundTruthError, match=message) as info:
+        with pytest.raises(CorrespondenceError, match=message) as info:
             read_ground_truth(tmp_path / name, 4, n_source=4)
         assert str(info.value).startswith(str(tmp_path / name))
-    with pytest.raises(GroundTruthError, match="folder"):
+    with pytest.raises(CorrespondenceError, match="folder"):
         read_ground_truth(tmp_path, 4)
 
 

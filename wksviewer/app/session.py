@@ -26,10 +26,11 @@ import numpy as np
 
 from ..core import Descriptors, Mesh, Spectrum, best_matches, compute_descriptors
 from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
-from ..core.correspondence import GroundTruthError, correspondents, read_ground_truth
+from ..core.correspondence import Correspondence, CorrespondenceError
+from ..core.distance import rank_of
 
-__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "GroundTruthError",
-           "load_correspondence", "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
+__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "fast_descriptors",
+           "SLOT_NAMES", "COLORMAPS"]
 
 log = logging.getLogger(__name__)
 
@@ -189,31 +190,6 @@ def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
     p = parameters
     return compute_descriptors([s.spectrum for s in slots], p.kind, p.n_energies, p.variance,
                                dtype=np.float32, squared=[s.squared32 for s in slots])
-
-
-def load_correspondence(path, n_source: int, n_target: int) -> np.ndarray:
-    """Read a correspondence file in the project's one convention (what ``wksviewer perturb``
-    writes as ``OUT.gt.txt``): line j holds the vertex of A that vertex j of B corresponds to,
-    counting from 0, or −1 for none; exactly n_B lines.
-
-    Parameters
-    ----------
-    path : path-like
-    n_source, n_target : int
-        Vertex counts of A and B.
-
-    Returns
-    -------
-    (n_target,) int64
-        The map B → A, values in [−1, n_source).
-
-    Raises
-    ------
-    GroundTruthError
-        Naming the file (and line) and the problem; see
-        :func:`wksviewer.core.correspondence.read_ground_truth`, which does the reading.
-    """
-    return read_ground_truth(path, n_target, n_source)
 
 
 class Session:
@@ -387,28 +363,28 @@ class Session:
         ----------
         mapping : (n_B,) int, or None
             For each vertex of B (slot 1) the vertex of A it corresponds to, −1 for none (as
-            :func:`load_correspondence` returns it, or the ``ground_truth`` of a
+            :meth:`~wksviewer.core.correspondence.Correspondence.read` gives it, or the ``ground_truth`` of a
             :class:`~wksviewer.core.perturb.Perturbation`).
         path : str, optional
             The file it came from (None for a map made in the session).
 
         Raises
         ------
-        GroundTruthError
+        CorrespondenceError
             A map that does not fit the meshes in the slots.
         """
         if mapping is not None:
             mapping = np.asarray(mapping)
             n_a, n_b = (s.mesh.n_vertices if s.mesh is not None else None for s in self.slots)
             if mapping.ndim != 1 or not np.issubdtype(mapping.dtype, np.integer):
-                raise GroundTruthError(f"a ground truth is a (n_B,) integer map, got "
+                raise CorrespondenceError(f"a ground truth is a (n_B,) integer map, got "
                                        f"{mapping.dtype} {mapping.shape}")
             if n_b is not None and mapping.shape[0] != n_b:
-                raise GroundTruthError(f"the ground truth has {mapping.shape[0]} entries, but B "
+                raise CorrespondenceError(f"the ground truth has {mapping.shape[0]} entries, but B "
                                        f"has {n_b} vertices")
             top = n_a if n_a is not None else np.iinfo(np.int64).max
             if mapping.size and (mapping.min() < -1 or mapping.max() >= top):
-                raise GroundTruthError(f"the ground truth holds {mapping.min()}..{mapping.max()}, "
+                raise CorrespondenceError(f"the ground truth holds {mapping.min()}..{mapping.max()}, "
                                        f"but a vertex of A is -1 (none) or 0..{top - 1}")
             mapping = mapping.astype(np.int64)
         self.correspondence = mapping
@@ -436,7 +412,7 @@ class Session:
         mesh = self.slots[slot].mesh
         if mesh is None:
             return None
-        return correspondents(self.correspondence, mesh.n_vertices)
+        return Correspondence(self.correspondence, mesh.n_vertices).target_of_source()
 
     def vertex_order_applies(self) -> bool:
         """Both meshes are there and have the same vertex count."""
@@ -471,14 +447,15 @@ class Session:
         return None
 
     def rank_of(self, vertex: int) -> Optional[int]:
-        """Rank (1 = best) of ``vertex`` of the other mesh among all its vertices, ordered by
-        distance from the pick; ties share the better rank."""
+        """Rank of ``vertex`` of the other mesh among all its vertices by distance from the pick:
+        the core's convention (:func:`~wksviewer.core.distance.rank_of`: vertices ahead in
+        (distance, index) order, 0 = the best match; the docks show rank + 1)."""
         if self.matches is None:
             return None
         d = self.distances[self.matches.target]
         if d is None:
             return None
-        return int(np.count_nonzero(d < d[vertex])) + 1
+        return rank_of(d, vertex)
 
     # ------------------------------------------------------------------ derived
 

@@ -22,7 +22,8 @@ from pyvistaqt import QtInteractor
 from .docks import DOCKS
 from .examples import install_examples_menu
 from .scene.viewer import Scene
-from .session import SLOT_NAMES, GroundTruthError, Session, load_correspondence
+from ..core.correspondence import Correspondence, CorrespondenceError
+from .session import SLOT_NAMES, Session
 from .workers import Job, load_job, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER", "RECENT_LIMIT"]
@@ -472,8 +473,8 @@ class MainWindow(QMainWindow):
             self.show_error(f"{path}: open both meshes before their correspondence")
             return False
         try:
-            mapping = load_correspondence(path, a.n_vertices, b.n_vertices)
-        except GroundTruthError as exc:
+            mapping = Correspondence.read(path, a.n_vertices, b.n_vertices).source_of_target
+        except CorrespondenceError as exc:
             self.show_error(str(exc))
             return False
         self.session.set_correspondence(mapping, path)

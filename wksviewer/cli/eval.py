@@ -64,7 +64,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..core.correspondence import Correspondence, GroundTruthError
+    from ..core.correspondence import Correspondence, CorrespondenceError
     from ..core.descriptors import DESCRIPTOR_KINDS
     from ..core.evaluation import (evaluate_pair, parse_references, plot_evaluation, plot_path,
                                    write_csv)
@@ -106,7 +106,7 @@ def run(args) -> int:
             truth = Correspondence.identity(mesh_a.n_vertices, mesh_b.n_vertices)
         else:
             truth = Correspondence.read(args.gt, mesh_a.n_vertices, mesh_b.n_vertices)
-    except GroundTruthError as exc:
+    except CorrespondenceError as exc:
         where = "" if str(exc).startswith(str(args.gt)) else f"{args.mesh_a}, {args.mesh_b}: "
         raise CommandError(f"{where}{exc}") from None
 
@@ -121,7 +121,7 @@ def run(args) -> int:
                                    fps_space=args.fps_space, margin=args.margin,
                                    n_energies=args.energies, sigma_steps=args.variance,
                                    progress=bar)
-    except GroundTruthError as exc:
+    except CorrespondenceError as exc:
         raise CommandError(f"{args.gt}: {exc}") from None
     except ValueError as exc:
         raise CommandError(f"{args.mesh_a}: {exc}") from None

@@ -14,16 +14,15 @@ from typing import Optional
 import numpy as np
 
 from .files import atomic_write
-from .mesh import MeshError
 
-__all__ = ["Correspondence", "GroundTruthError", "read_ground_truth", "write_ground_truth",
-           "ground_truth_path", "correspondents"]
+__all__ = ["Correspondence", "CorrespondenceError", "read_ground_truth", "write_ground_truth",
+           "ground_truth_path"]
 
 
-class GroundTruthError(MeshError):
+class CorrespondenceError(ValueError):
     """A ground-truth (correspondence) file or map that cannot be used. The message names the
-    file and the problem. The one error class for such files: the evaluation and the viewer
-    raise it too."""
+    file (and line) and the problem. The one error class for such files and maps: the reader,
+    the evaluation and the viewer raise it, the command line catches it by name."""
 
 
 @dataclass(frozen=True)
@@ -46,7 +45,7 @@ class Correspondence:
     def __post_init__(self):
         truth = np.asarray(self.source_of_target, np.int64).ravel()
         if truth.size and (truth.min() < -1 or truth.max() >= self.n_source):
-            raise GroundTruthError(f"indices must be −1 or in 0..{self.n_source - 1}, got "
+            raise CorrespondenceError(f"indices must be −1 or in 0..{self.n_source - 1}, got "
                                    f"{truth.min()}..{truth.max()}")
         object.__setattr__(self, "source_of_target", truth)
         order = np.argsort(truth, kind="stable")
@@ -58,7 +57,7 @@ class Correspondence:
     def identity(cls, n_a: int, n_b: int) -> "Correspondence":
         """Vertex i of A ↔ vertex i of B; both meshes must have the same vertex count."""
         if n_a != n_b:
-            raise GroundTruthError(f"the identity map needs equal vertex counts, but A has {n_a} "
+            raise CorrespondenceError(f"the identity map needs equal vertex counts, but A has {n_a} "
                                    f"and B has {n_b}; give a ground-truth file with --gt")
         return cls(np.arange(n_b), n_a)
 
@@ -66,13 +65,22 @@ class Correspondence:
     def read(cls, path, n_a: int, n_b: int) -> "Correspondence":
         """Read a ground-truth file: line j holds the vertex of A that vertex j of B corresponds
         to (−1: none); blank lines and ``#`` comments are ignored; exactly n_b values. See
-        :func:`read_ground_truth`, which does the reading and raises :class:`GroundTruthError`
+        :func:`read_ground_truth`, which does the reading and raises :class:`CorrespondenceError`
         naming the file (and line)."""
         return cls(read_ground_truth(path, n_b, n_a), n_a)
 
     def targets(self, source: int) -> np.ndarray:
         """Vertices of B that correspond to vertex ``source`` of A (often one, maybe none)."""
         return self._order[self._starts[source]:self._starts[source + 1]]
+
+    def target_of_source(self) -> np.ndarray:
+        """The inverse map: (n_a,) int64, for each vertex of A a vertex of B that corresponds
+        to it, −1 where none does; where several do, the lowest index."""
+        inverse = np.full(self.n_source, -1, dtype=np.int64)
+        valid = np.flatnonzero(self.source_of_target >= 0)
+        # assign in reverse so that the lowest index wins
+        inverse[self.source_of_target[valid[::-1]]] = valid[::-1]
+        return inverse
 
     @property
     def has_target(self) -> np.ndarray:
@@ -126,21 +134,21 @@ def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> 
 
     Raises
     ------
-    GroundTruthError
+    CorrespondenceError
         Missing or unreadable file, a line that is not an integer, the wrong number of lines,
         or an index out of range; the message names the file (and line).
     """
     path = Path(path)
     label = str(path)
     if not path.exists():
-        raise GroundTruthError(f"{label}: no such file (the ground truth of a perturbed mesh "
+        raise CorrespondenceError(f"{label}: no such file (the ground truth of a perturbed mesh "
                                "OUT.ply is OUT.gt.txt beside it)")
     if path.is_dir():
-        raise GroundTruthError(f"{label}: is a folder, not a ground-truth file")
+        raise CorrespondenceError(f"{label}: is a folder, not a ground-truth file")
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
-        raise GroundTruthError(f"{label}: cannot be read ({exc.strerror or exc})") from None
+        raise CorrespondenceError(f"{label}: cannot be read ({exc.strerror or exc})") from None
     numbers, values = [], []
     for number, line in enumerate(text.splitlines(), 1):
         token = line.split("#", 1)[0].strip()  # blank lines and # comments are allowed
@@ -149,42 +157,25 @@ def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> 
         try:
             values.append(int(token))
         except ValueError:
-            raise GroundTruthError(f"{label}: line {number}: {token[:40]!r} is not a vertex "
+            raise CorrespondenceError(f"{label}: line {number}: {token[:40]!r} is not a vertex "
                                    "index (one integer per line, -1 for none)") from None
         numbers.append(number)
     if not values:
-        raise GroundTruthError(f"{label}: the file holds no vertex indices")
+        raise CorrespondenceError(f"{label}: the file holds no vertex indices")
     values = np.asarray(values, dtype=np.int64)
     if values.size != n_vertices:
-        raise GroundTruthError(f"{label}: holds {values.size} indices, but the mesh has "
+        raise CorrespondenceError(f"{label}: holds {values.size} indices, but the mesh has "
                                f"{n_vertices} vertices (one line per vertex of B, in B's order, "
                                "holding its vertex on A or -1)")
     low = values < -1
     if low.any():
         first = int(np.flatnonzero(low)[0])
-        raise GroundTruthError(f"{label}: line {numbers[first]}: {values[first]} is not a vertex "
+        raise CorrespondenceError(f"{label}: line {numbers[first]}: {values[first]} is not a vertex "
                                "index (-1 means none; other indices count from 0)")
     if n_source is not None:
         high = values >= n_source
         if high.any():
             first = int(np.flatnonzero(high)[0])
-            raise GroundTruthError(f"{label}: line {numbers[first]}: vertex {values[first]}, but "
+            raise CorrespondenceError(f"{label}: line {numbers[first]}: vertex {values[first]}, but "
                                    f"the source mesh has only {n_source} vertices")
     return values
-
-
-def correspondents(ground_truth: np.ndarray, n_source: int) -> np.ndarray:
-    """The inverse map: for each source vertex, a new vertex that came from it, or −1.
-
-    Where several new vertices came from one source vertex, the lowest index is taken.
-
-    Returns
-    -------
-    (n_source,) int64
-    """
-    ground_truth = np.asarray(ground_truth, dtype=np.int64)
-    inverse = np.full(n_source, -1, dtype=np.int64)
-    valid = np.flatnonzero(ground_truth >= 0)
-    # assign in reverse so that the lowest new index wins
-    inverse[ground_truth[valid[::-1]]] = valid[::-1]
-    return inverse

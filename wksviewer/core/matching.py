@@ -12,6 +12,8 @@
 * :func:`dense_map` — "straight-forward to extend this matching to all points": each vertex of
   A goes to the vertex of B whose vector of geodesic distances to the matched points is
   nearest (least squares) to its own.
+* :func:`match_pair` — all of it for a pair of meshes, judged against a ground truth: what the
+  app's Match dock runs.
 """
 
 from __future__ import annotations
@@ -21,10 +23,14 @@ from typing import Optional
 
 import numpy as np
 
+from .correspondence import Correspondence
 from .distance import feature_distance
-from .progress import CancelFn, ProgressFn, check_cancel
+from .geodesic import GeodesicSolver
+from .mesh import Mesh
+from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
 
-__all__ = ["farthest_point_features", "Matching", "greedy_matching", "dense_map"]
+__all__ = ["farthest_point_features", "Matching", "greedy_matching", "dense_map", "PairMatching",
+           "match_pair"]
 
 
 def farthest_point_features(values: np.ndarray, count: int, metric: str = "wks",
@@ -227,3 +233,70 @@ def dense_map(geodesics_a: np.ndarray, geodesics_b: np.ndarray, chunk: int = 204
         # |a − b|² = |b|² − 2 a·b + |a|²; the last term does not change the argmin
         out[start:start + chunk] = np.argmin(norm_b[None, :] - 2.0 * block @ gb.T, axis=1)
     return out
+
+
+@dataclass(frozen=True)
+class PairMatching:
+    """The greedy matching of a pair (what the Match dock draws) and, with a ground truth that
+    gives every vertex of A a correspondent, how far each pair is from it.
+
+    Attributes
+    ----------
+    matching : Matching
+    errors : (m,) float64 or None
+        Geodesic distance on B, divided by √area, from each matched vertex to the nearest true
+        correspondent of its source; None without a complete ground truth.
+    """
+
+    matching: Matching
+    errors: Optional[np.ndarray]
+
+
+def match_pair(mesh_a: Mesh, mesh_b: Mesh, values_a: np.ndarray, values_b: np.ndarray,
+               metric: str, delta: float, band, count: int = 40, candidates: int = 5,
+               truth: Optional[Correspondence] = None, progress: Optional[ProgressFn] = None,
+               cancel: Optional[CancelFn] = None) -> PairMatching:
+    """Feature points on both meshes (:func:`farthest_point_features`, on the vertices that
+    faces use), heat-method geodesics between them at unit area, the greedy matching of
+    Sec. 3.4, and each pair's geodesic error when ``truth`` is complete on A.
+
+    Parameters
+    ----------
+    mesh_a, mesh_b : Mesh
+    values_a, values_b : (n_a, M), (n_b, M) float
+        Descriptors on one grid.
+    metric, delta, band
+        The descriptor's distance and the energy band (columns).
+    count : int
+        Feature points on each mesh.
+    candidates : int
+        k best feature points of B kept for each of A.
+    truth : Correspondence, optional
+        The ground truth B → A; the pairs are judged only when every vertex of A has a
+        correspondent.
+    """
+    report = sub_progress(progress, 0.0, 1.0)
+    used_a, used_b = mesh_a.used_vertices, mesh_b.used_vertices
+    report(0.0, "feature points")
+    features_a = farthest_point_features(values_a, count, metric, delta, band, candidates=used_a,
+                                         cancel=cancel)
+    features_b = farthest_point_features(values_b, count, metric, delta, band, candidates=used_b,
+                                         cancel=cancel)
+    solver_a, solver_b = GeodesicSolver(mesh_a, "heat"), GeodesicSolver(mesh_b, "heat")
+    scale_a, scale_b = 1 / np.sqrt(mesh_a.area()), 1 / np.sqrt(mesh_b.area())
+    geodesics_a = solver_a.from_sources(features_a, sub_progress(report, 0.1, 0.45),
+                                        cancel)[:, features_a] * scale_a
+    geodesics_b = solver_b.from_sources(features_b, sub_progress(report, 0.45, 0.8),
+                                        cancel)[:, features_b] * scale_b
+    report(0.8, "greedy matching")
+    matching = greedy_matching(values_a, values_b, features_a, features_b, geodesics_a,
+                               geodesics_b, candidates, metric, delta, band, cancel)
+    errors = None
+    if truth is not None and truth.has_target.all():
+        report(0.9, "errors against the ground truth")
+        errors = np.array([min(solver_b.from_source(int(t), keep=False)[b]
+                               for t in truth.targets(int(a)))
+                           for a, b in zip(matching.source, matching.target)]) * scale_b
+        check_cancel(cancel)
+    report(1.0, "matched")
+    return PairMatching(matching, errors)

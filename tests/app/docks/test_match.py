@@ -14,6 +14,7 @@ from wksviewer.app.docks.match import (GOOD_ERROR, compute_matching,  # noqa: E4
                                       truth_from_session)
 from wksviewer.app.session import Parameters, Session  # noqa: E402
 from wksviewer.core import compute_descriptors, compute_spectrum, mesh_from_arrays  # noqa: E402
+from wksviewer.core.correspondence import Correspondence  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.shapes import bumpy_ellipsoid  # noqa: E402
 
@@ -43,15 +44,19 @@ def test_compute_matching_of_a_shuffled_copy_is_exact(pair):
     mesh, other, truth = pair["mesh"], pair["other"], pair["truth"]
     descriptors = compute_descriptors([compute_spectrum(mesh, K), compute_spectrum(other, K)])
     values_a, values_b = descriptors.values
+    source_of_target = np.empty_like(truth)
+    source_of_target[truth] = np.arange(truth.size)  # the file's direction: B → A
     result = compute_matching(mesh, other, values_a, values_b, "wks", descriptors.delta, None,
-                              count=20, candidates=4, truth=truth)
+                              count=20, candidates=4,
+                              truth=Correspondence(source_of_target, mesh.n_vertices))
     assert len(result.matching) == 20
     assert (truth[result.matching.source] == result.matching.target).all()
     assert np.allclose(result.errors, 0) and result.hit_rate == 1.0
     assert (result.colors() == [46, 204, 64]).all()  # every line green
     # judged against a wrong truth (the plain vertex order) the same lines are errors
     wrong = compute_matching(mesh, other, values_a, values_b, "wks", descriptors.delta, None,
-                             count=20, candidates=4, truth=np.arange(mesh.n_vertices))
+                             count=20, candidates=4,
+                             truth=Correspondence.identity(mesh.n_vertices, other.n_vertices))
     assert (wrong.errors > GOOD_ERROR).mean() > 0.8 and wrong.hit_rate < 0.2
 
 
@@ -65,16 +70,14 @@ def _window(make_window):
 
 @pytest.mark.gui
 def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pair, tmp_path):
-    from wksviewer.app.session import load_correspondence
-
     window = _window(make_window)
     window.open_file(0, str(pair["a"]))
     window.open_file(1, str(pair["b"]))
     wait_ready(qtbot, window)
     session = window.session
-    session.set_correspondence(load_correspondence(pair["gt"], pair["mesh"].n_vertices,
-                                                   pair["other"].n_vertices), str(pair["gt"]))
-    assert (truth_from_session(session) == pair["truth"]).all()
+    truth = Correspondence.read(pair["gt"], pair["mesh"].n_vertices, pair["other"].n_vertices)
+    session.set_correspondence(truth.source_of_target, str(pair["gt"]))
+    assert (truth_from_session(session).target_of_source() == pair["truth"]).all()
     dock = next(d for d in window.docks if d.objectName() == "match")
     dock.count_box.setValue(15)
     qtbot.mouseClick(dock.match_button, Qt.LeftButton)

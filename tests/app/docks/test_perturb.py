@@ -14,7 +14,7 @@ from qtpy.QtCore import Qt  # noqa: E402
 
 from wksviewer.app.session import Parameters, Session  # noqa: E402
 from wksviewer.core import load_mesh  # noqa: E402
-from wksviewer.core.correspondence import correspondents  # noqa: E402
+from wksviewer.core.correspondence import Correspondence  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.perturb import perturb  # noqa: E402
 from wksviewer.core.shapes import bent_tube  # noqa: E402
@@ -80,7 +80,7 @@ def test_make_b_keeps_the_ground_truth_and_reports_rank_and_hit_rate(qtbot, make
     assert "6 geodesic disks" in dock.summary_label.text()
 
     # a pick on A: the true correspondent and its rank, from the distances on screen
-    inverse = correspondents(expected.ground_truth, source.n_vertices)
+    inverse = Correspondence(expected.ground_truth, source.n_vertices).target_of_source()
     vertex = visible_vertex(window, 0)
     if inverse[vertex] < 0:  # the vertex facing the camera fell into a hole: take a kept one
         vertex = int(np.flatnonzero(inverse >= 0)[0])

@@ -25,10 +25,9 @@ from qtpy.QtWidgets import (QCheckBox, QFormLayout, QLabel, QPushButton, QSpinBo
                             QVBoxLayout, QWidget)
 
 from ...core.correspondence import Correspondence
-from ...core.evaluation import hit_rate_at, match_ranks
-from ...core.geodesic import GeodesicSolver
-from ...core.matching import Matching, farthest_point_features, greedy_matching
-from ...core.progress import check_cancel, sub_progress
+from ...core.evaluation import random_hit_rate
+from ...core.matching import Matching, match_pair
+from ...core.progress import sub_progress
 from ..workers import ThreadJob
 from ._base import Dock
 
@@ -99,75 +98,36 @@ class MatchResult:
         return "\n".join(parts)
 
 
-def truth_from_session(session) -> Optional[np.ndarray]:
-    """(n_A,) int64 map A → B from the session (a loaded file wins over vertex order), or None.
-
-    The session holds the ground truth B → A (−1: none); it is inverted here. The matching is
-    judged only when every vertex of A has a correspondent on B: otherwise None."""
-    if session.correspondence is not None:
-        truth = session.target_of_source()
-        return truth if truth is not None and (truth >= 0).all() else None
+def truth_from_session(session) -> Optional[Correspondence]:
+    """The session's ground truth B → A as a core Correspondence (a loaded file wins over
+    vertex order), or None."""
+    a, b = (slot.mesh for slot in session.slots)
+    if session.correspondence is not None and a is not None:
+        truth = session.source_of_target()
+        return Correspondence(truth, a.n_vertices) if truth is not None else None
     if session.parameters.vertex_order and session.vertex_order_applies():
-        return np.arange(session.slots[0].mesh.n_vertices)
+        return Correspondence.identity(a.n_vertices, b.n_vertices)
     return None
 
 
 def compute_matching(mesh_a, mesh_b, values_a, values_b, metric: str, delta: float, band,
-                     count: int = 40, candidates: int = 5, truth: Optional[np.ndarray] = None,
-                     kind: str = "wks", seed: int = 0, progress=None,
-                     cancel=None) -> MatchResult:
-    """Feature points, the greedy matching, and its errors against ``truth`` (A → B), if given.
-
-    Parameters
-    ----------
-    mesh_a, mesh_b : Mesh
-    values_a, values_b : (n_a, M), (n_b, M) float
-        Descriptors on one grid.
-    metric, delta, band
-        The descriptor's distance and the energy band (columns).
-    count : int
-        Feature points on each mesh.
-    candidates : int
-        k best feature points of B kept for each of A.
-    truth : (n_a,) int, optional
-        Vertex of B of each vertex of A.
-    """
-    report = progress or (lambda *_: None)
-    used_a, used_b = mesh_a.used_vertices, mesh_b.used_vertices
-    report(0.0, "feature points")
-    features_a = farthest_point_features(values_a, count, metric, delta, band, candidates=used_a,
-                                         cancel=cancel)
-    features_b = farthest_point_features(values_b, count, metric, delta, band, candidates=used_b,
-                                         cancel=cancel)
-    solver_a, solver_b = GeodesicSolver(mesh_a, "heat"), GeodesicSolver(mesh_b, "heat")
-    scale_a, scale_b = 1 / np.sqrt(mesh_a.area()), 1 / np.sqrt(mesh_b.area())
-    geodesics_a = solver_a.from_sources(features_a, sub_progress(report, 0.1, 0.4),
-                                        cancel)[:, features_a] * scale_a
-    geodesics_b = solver_b.from_sources(features_b, sub_progress(report, 0.4, 0.7),
-                                        cancel)[:, features_b] * scale_b
-    report(0.7, "greedy matching")
-    matching = greedy_matching(values_a, values_b, features_a, features_b, geodesics_a,
-                               geodesics_b, candidates, metric, delta, band, cancel)
-    errors = hit = None
-    n_refs = 0
-    if truth is not None:
-        truth = np.asarray(truth, np.int64)
-        errors = np.array([solver_b.from_source(int(truth[a]), keep=False)[b]
-                           for a, b in zip(matching.source, matching.target)]) * scale_b
-        check_cancel(cancel)
-        report(0.85, "hit rate")
-        source_of_target = np.full(mesh_b.n_vertices, -1, np.int64)
-        source_of_target[truth] = np.arange(truth.shape[0])
-        correspondence = Correspondence(source_of_target, mesh_a.n_vertices)
-        pool = np.flatnonzero(correspondence.has_target & used_a)
-        rng = np.random.default_rng(seed)
-        refs = np.sort(rng.choice(pool, size=min(REFERENCE_COUNT, pool.size), replace=False))
-        ranks, _ = match_ranks(values_a, values_b, refs, correspondence, metric, delta, band,
-                               usable_b=used_b, cancel=cancel)
-        hit = hit_rate_at(ranks, mesh_b.n_vertices, HIT_PERCENT)
-        n_refs = int(refs.size)
-    report(1.0, "done")
-    return MatchResult(matching, errors, hit, n_refs, kind)
+                     count: int = 40, candidates: int = 5,
+                     truth: Optional[Correspondence] = None, kind: str = "wks", seed: int = 0,
+                     progress=None, cancel=None) -> MatchResult:
+    """The dock's job: the core's pair matching (:func:`~wksviewer.core.matching.match_pair`)
+    and, where it could judge the pairs, the pair's hit rate
+    (:func:`~wksviewer.core.evaluation.random_hit_rate`)."""
+    pair = match_pair(mesh_a, mesh_b, values_a, values_b, metric, delta, band, count,
+                      candidates, truth, sub_progress(progress, 0.0, 0.85), cancel)
+    hit, n_references = None, 0
+    if pair.errors is not None:
+        hit, n_references = random_hit_rate(values_a, values_b, truth, metric, delta, band,
+                                            REFERENCE_COUNT, HIT_PERCENT, seed,
+                                            usable_a=mesh_a.used_vertices,
+                                            usable_b=mesh_b.used_vertices, cancel=cancel)
+    if progress:
+        progress(1.0, "done")
+    return MatchResult(pair.matching, pair.errors, hit, n_references, kind)
 
 
 class CorrespondenceLines:

@@ -27,7 +27,7 @@ from qtpy.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                             QTableWidget,
                             QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
-from ...core.correspondence import ground_truth_path, read_ground_truth
+from ...core.correspondence import Correspondence, ground_truth_path
 from ...core.perturb import PERTURBATIONS, STRENGTHS, Perturbation, perturb
 from ..session import SLOT_NAMES
 from ..workers import ThreadJob
@@ -169,22 +169,18 @@ class PerturbLab:
 def measure_hit_rate(inputs: dict, count: int = REFERENCE_COUNT, seed: int = 0,
                      progress=None, cancel=None) -> HitRate:
     """The hit rate within the best :data:`HIT_PERCENT` of ``count`` random source vertices
-    that have a correspondent (core's :mod:`~wksviewer.core.evaluation` does the ranking)."""
-    from ...core.correspondence import Correspondence
-    from ...core.evaluation import hit_rate_at, match_ranks
+    that have a correspondent (:func:`~wksviewer.core.evaluation.random_hit_rate`)."""
+    from ...core.evaluation import random_hit_rate
 
     truth = Correspondence(inputs["truth"], inputs["n_source"])
-    candidates = np.flatnonzero(truth.has_target & (inputs["source_mass"] > 0))
-    rng = np.random.default_rng(seed)
-    references = np.sort(rng.choice(candidates, size=min(count, candidates.size), replace=False))
-    ranks, _ = match_ranks(inputs["values_source"], inputs["values_target"], references, truth,
-                           inputs["metric"], inputs["delta"], inputs["band"], progress=progress,
-                           cancel=cancel)
+    rate, n_references = random_hit_rate(
+        inputs["values_source"], inputs["values_target"], truth, inputs["metric"],
+        inputs["delta"], inputs["band"], count, HIT_PERCENT, seed,
+        usable_a=inputs["source_mass"] > 0, progress=progress, cancel=cancel)
     n_target = inputs["values_target"].shape[0]
     result = inputs["result"]
     return HitRate(result.kind, result.strength, result.seed, n_target, inputs["descriptor"],
-                   inputs["band_value"], hit_rate_at(ranks, n_target, HIT_PERCENT),
-                   int(references.size))
+                   inputs["band_value"], rate, n_references)
 
 
 class PerturbDock(Dock):
@@ -363,7 +359,8 @@ class PerturbDock(Dock):
 
             progress(0.0, "reading")
             mesh = load_mesh(mesh_path)
-            truth = read_ground_truth(truth_path, mesh.n_vertices, source.n_vertices)
+            truth = Correspondence.read(truth_path, source.n_vertices,
+                                        mesh.n_vertices).source_of_target
             return Perturbation(mesh, truth, FROM_FILE, 0, 0, f"read with {Path(truth_path).name}")
 
         job = ThreadJob(str(mesh_path), work, parent=self)

@@ -42,7 +42,7 @@ def pick_text(session) -> str:
             text = f"<b>True correspondent</b> ({how}): vertex {info['true']}"
             if info["true_rank"] is not None:
                 n = s.distances[s.matches.target].shape[0]
-                text += (f", rank {info['true_rank']:,} of {n:,} "
+                text += (f", rank {info['true_rank'] + 1:,} of {n:,} "
                          f"(distance {info['true_distance']:.4g})")
             lines.append(text)
         lines.append("<span style='color:gray'>markers: magenta = pick, white = best "

@@ -109,7 +109,7 @@ class SignatureDock(Dock):
             rank = s.rank_of(true)
             text = f"true correspondent: {SLOT_NAMES[other]} vertex {true}"
             if rank is not None:
-                text += f" (rank {rank})"
+                text += f" (rank {rank + 1})"
             curves["true"] = (text, s.slots[other].values32[true])
         start, stop = s.band_columns
         band = (float(d.axis[start]), float(d.axis[stop - 1]))

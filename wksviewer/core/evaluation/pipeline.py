@@ -11,19 +11,19 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..correspondence import Correspondence, GroundTruthError
+from ..correspondence import Correspondence, CorrespondenceError
 from ..descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES, compute_descriptors
 from ..geodesic import GEODESIC_NAMES, GeodesicSolver
 from ..mesh import Mesh
 from ..progress import CancelFn, ProgressFn, check_cancel, sub_progress
 from ..signatures import MARGIN, SIGMA_STEPS
 from ..spectrum import Spectrum
-from .metrics import DescriptorEvaluation, geodesic_errors
+from .metrics import DescriptorEvaluation, geodesic_errors, hit_rate_at
 from .ranks import match_ranks
 from .references import FPS_SPACES, ReferenceSpec, choose_references, parse_references
 from .report import Evaluation
 
-__all__ = ["evaluate_pair"]
+__all__ = ["evaluate_pair", "random_hit_rate", "QUICK_REFERENCES", "QUICK_PERCENT"]
 
 
 def _union(sets: Sequence[np.ndarray]) -> np.ndarray:
@@ -68,7 +68,7 @@ def evaluate_pair(mesh_a: Mesh, mesh_b: Mesh, spectrum_a: Spectrum, spectrum_b: 
     """
     spec = parse_references(references) if isinstance(references, str) else references
     if truth.n_source != mesh_a.n_vertices or truth.n_target != mesh_b.n_vertices:
-        raise GroundTruthError(f"the ground truth maps {truth.n_target} vertices onto "
+        raise CorrespondenceError(f"the ground truth maps {truth.n_target} vertices onto "
                                f"{truth.n_source}, but the meshes have {mesh_b.n_vertices} (B) "
                                f"and {mesh_a.n_vertices} (A)")
     kinds = list(kinds)
@@ -147,3 +147,27 @@ def _relabel(progress: ProgressFn, label: str) -> ProgressFn:
         progress(fraction, f"{label}: {message}")
 
     return report
+
+
+#: Random reference vertices of the quick hit rate the docks show, and the share of B (%)
+#: within which the true correspondent counts as found.
+QUICK_REFERENCES = 300
+QUICK_PERCENT = 1.0
+
+
+def random_hit_rate(values_a: np.ndarray, values_b: np.ndarray, truth: Correspondence,
+                    metric: str, delta: float, band=None, count: int = QUICK_REFERENCES,
+                    percent: float = QUICK_PERCENT, seed: int = 0,
+                    usable_a: Optional[np.ndarray] = None, usable_b: Optional[np.ndarray] = None,
+                    progress: Optional[ProgressFn] = None,
+                    cancel: Optional[CancelFn] = None) -> tuple[float, int]:
+    """The hit rate at ``percent`` over ``count`` random reference vertices of A that have a
+    correspondent (and are ``usable_a``): the quick score of a pair the Match and Perturb docks
+    show. Returns (hit rate 0..1, number of reference vertices)."""
+    candidates = truth.has_target.copy()
+    if usable_a is not None:
+        candidates &= np.asarray(usable_a, bool)
+    references = choose_references(ReferenceSpec("random", count), None, candidates, seed=seed)
+    ranks, _ = match_ranks(values_a, values_b, references, truth, metric, delta, band,
+                           usable_b=usable_b, progress=progress, cancel=cancel)
+    return hit_rate_at(ranks, values_b.shape[0], percent), int(references.size)
