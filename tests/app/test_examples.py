@@ -7,8 +7,9 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
+from wksviewer.app.workers import JobKind  # noqa: E402
 from wksviewer.core import demo  # noqa: E402
-from .conftest import K, teaching_docks  # noqa: E402,F401
+from .conftest import teaching_docks  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -23,7 +24,7 @@ def test_examples_menu_opens_shapes_made_in_code(window, qtbot):
     s = window.session
     assert s.slots[0].mesh.name == "torus" and s.slots[0].mesh.n_vertices == 2560
     assert s.slots[1].mesh is None
-    assert any(getattr(j, "stage", "") == "spectrum" for j in window.jobs)
+    assert any(j.kind is JobKind.SPECTRUM and j.slot == 0 for j in window.jobs)
 
 
 def test_examples_menu_opens_the_demo_pair(window, qtbot):

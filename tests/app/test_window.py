@@ -8,6 +8,7 @@ from qtpy.QtCore import QMimeData, QPointF, Qt, QUrl
 from qtpy.QtGui import QDropEvent, QImage
 
 from wksviewer.app import workers
+from wksviewer.app.workers import JobKind
 from wksviewer.app.docks import VIEWER_DOCKS
 from wksviewer.core import compute_descriptors
 
@@ -153,9 +154,9 @@ def test_cancel_a_running_spectrum(make_window, meshes, qtbot, monkeypatch):
     monkeypatch.setattr(workers, "SUBPROCESS_MIN_VERTICES", 100)  # force the child process
     window = make_window()
     window.open_file(0, str(meshes["c"]))
-    qtbot.waitUntil(lambda: any(getattr(j, "stage", "") == "spectrum" for j in window.jobs),
+    qtbot.waitUntil(lambda: any(j.kind is JobKind.SPECTRUM for j in window.jobs),
                     timeout=20000)
-    job = next(j for j in window.jobs if j.stage == "spectrum")
+    job = next(j for j in window.jobs if j.kind is JobKind.SPECTRUM)
     qtbot.waitUntil(lambda: job.process is not None, timeout=30000)
     assert job.in_subprocess
     assert window.cancel_button.isVisible() and window.progress_bar.isVisible()
@@ -406,3 +407,46 @@ def test_eigenpairs_fewer_truncate_more_recompute(two, qtbot):
     qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
     assert all(slot.spectrum.k == 320 for slot in window.session.slots)
     assert window.session.counts["spectra"] == spectra + 2
+
+
+def test_a_jobs_warning_reaches_the_status_bar_and_finished_jobs_are_released(make_window,
+                                                                              qtbot, meshes):
+    import gc
+    import warnings
+    import weakref
+
+    import shiboken6
+
+    from wksviewer.app.workers import ThreadJob
+    from wksviewer.core import load_mesh
+
+    window = make_window()
+    mesh = load_mesh(meshes["alone"])
+    alive = weakref.ref(mesh)
+
+    def work(progress, cancel, mesh=mesh):
+        warnings.warn(f"{mesh.name}: could not certify the spectrum, used eigsh", UserWarning)
+        return mesh.n_vertices
+
+    job = ThreadJob("check", work, parent=window)
+    del work, mesh
+    window.run_job(job)
+    qtbot.waitUntil(lambda: not window.jobs, timeout=5000)
+    assert "check: UserWarning: coarse.off: could not certify" in \
+        window.statusBar().currentMessage()
+    # released: Qt deletes it, and nothing holds the mesh its work closed over
+    qtbot.waitUntil(lambda: not shiboken6.isValid(job), timeout=5000)
+    gc.collect()
+    assert alive() is None
+
+
+def test_put_mesh_cancels_the_read_it_replaces(make_window, meshes, qtbot):
+    window = make_window()
+    first = window.open_file(1, str(meshes["c"]))
+    second = window.open_file(1, str(meshes["alone"]))
+    assert first.kind is JobKind.LOAD and first.slot == 1 and first.is_cancelled()
+    assert not second.is_cancelled()
+    qtbot.waitUntil(lambda: window.session.slots[1].mesh is not None and not window.jobs,
+                    timeout=30000)
+    assert window.session.slots[1].mesh.name == "coarse.off"
+    assert window.session.slots[1].path == str(meshes["alone"])

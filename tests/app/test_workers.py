@@ -57,3 +57,52 @@ def test_plain_error_names_the_file():
     assert plain_error(MeshError("a.obj: the file is empty"), "a.obj") == "a.obj: the file is empty"
     assert plain_error(ValueError("need 0 < k < n"), "b.ply") == "b.ply: need 0 < k < n"
     assert plain_error(KeyError("x"), "c.off").startswith("c.off: unexpected KeyError")
+
+
+def test_the_solver_process_relays_its_warnings(monkeypatch, tmp_path):
+    """The child sends a warning of the solve (say the eigensolver's fallback to eigsh) as
+    ("warning", text) before its result."""
+    import queue
+    import warnings
+
+    import wksviewer.core as core
+    from wksviewer.app._spectrum_process import spectrum_child
+
+    mesh = mesh_from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                            [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], name="tet")
+    real = core.compute_spectrum
+
+    def warning_solve(*args, **kwargs):
+        warnings.warn("could not certify: falling back to eigsh", UserWarning)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(core, "compute_spectrum", warning_solve)
+    channel = queue.Queue()
+    spectrum_child(channel, mesh, 2, False, str(tmp_path))
+    messages = []
+    while not channel.empty():
+        messages.append(channel.get())
+    kinds = [m[0] for m in messages]
+    assert "warning" in kinds and kinds[-1] == "done"
+    assert messages[kinds.index("warning")][1] == ("UserWarning: could not certify: falling "
+                                                   "back to eigsh")
+
+
+def test_a_thread_jobs_warning_comes_out_as_warned_and_others_print_as_before(qtbot, recwarn):
+    import warnings
+
+    from wksviewer.app.workers import ThreadJob
+
+    def work(progress, cancel):
+        warnings.warn("the solver fell back", RuntimeWarning)
+        return 3
+
+    job = ThreadJob("warn", work)
+    heard = []
+    job.warned.connect(heard.append)
+    with qtbot.waitSignal(job.finished, timeout=5000):
+        job.start()
+    assert job.outcome == "succeeded"
+    assert heard == ["RuntimeWarning: the solver fell back"] == job.warnings
+    warnings.warn("on the main thread", UserWarning)  # not a job's: the usual way
+    assert any("on the main thread" in str(w.message) for w in recwarn)

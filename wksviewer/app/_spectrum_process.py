@@ -1,12 +1,11 @@
 """The child side of a spectrum computed in a subprocess (imports no Qt).
 
-SciPy's ARPACK and SuperLU hold the GIL for long stretches (31 s without a single Python
-thread switch on a 50k-vertex mesh, measured with a heartbeat), so a spectrum computed in a
-thread of the GUI process freezes the window. :class:`~wksviewer.app.workers.ProcessJob`
-runs :func:`spectrum_child` in a ``spawn``-ed process instead; it talks back through a queue:
+SciPy's ARPACK and SuperLU hold the GIL for long stretches, so a spectrum computed in a thread
+of the GUI process freezes the window. :class:`~wksviewer.app.workers.SpectrumJob` runs
+:func:`spectrum_child` in a ``spawn``-ed process instead; it talks back through a queue:
 
-``("progress", fraction, message)``, then one of ``("done", Spectrum, path)`` or
-``("error", text)``. Cancel terminates the process.
+``("progress", fraction, message)`` and ``("warning", text)``, then one of
+``("done", Spectrum, path)`` or ``("error", text)``. Cancel terminates the process.
 
 The eigenvectors (120 MB for 50k vertices and 300 eigenpairs) do not travel through the
 queue: unpickling them in the parent holds its GIL for a quarter of a second or more. The
@@ -19,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+import warnings
 
 import numpy as np
 
@@ -46,7 +46,14 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str) -> None:
                 last[0], last[1] = now, fraction
                 queue.put(("progress", float(fraction), str(message)))
 
-        spectrum = compute_spectrum(mesh, k, cache=cache, progress=progress)
+        def relay(message, category, filename, lineno, file=None, line=None):
+            queue.put(("warning", f"{category.__name__}: {message}"))
+
+        # the filters stay Python's (library deprecations stay quiet); this process does
+        # nothing else, so swapping the hook upsets no other thread
+        with warnings.catch_warnings():
+            warnings.showwarning = relay
+            spectrum = compute_spectrum(mesh, k, cache=cache, progress=progress)
         path = os.path.join(folder, EVECS_FILE)
         np.save(path, spectrum.evecs)
         queue.put(("done", dataclasses.replace(spectrum, evecs=np.zeros((0, 0))), path))

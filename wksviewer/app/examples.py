@@ -1,12 +1,14 @@
-"""File → Examples: the demo pair, and the teaching shapes made in code (sphere, ellipsoid,
-torus), and the demo with a perturbed copy."""
+"""File → Examples: the demo pair, the teaching shapes made in code (sphere, ellipsoid, torus),
+and the demo beside a perturbed copy of itself. Each goes into the slots through the window's
+one ``put_mesh``, like a file."""
 
 from __future__ import annotations
 
 from qtpy.QtWidgets import QMenu
 
-__all__ = ["EXAMPLE_TITLES", "open_example", "install_examples_menu"]
+from .sources import FileSource, PerturbationSource, ShapeSource
 
+__all__ = ["EXAMPLE_TITLES", "open_example", "install_examples_menu"]
 
 #: Menu entries of File → Examples, in order: key → title.
 EXAMPLE_TITLES = {
@@ -20,64 +22,39 @@ EXAMPLE_TITLES = {
 
 
 def open_example(window, key: str) -> None:
-    """Open an example into the window: the demo files, or shapes made in code (A, and B for
-    the pair; B is emptied for a single shape)."""
+    """Open an example into ``window``: the demo files, shapes made in code (A, and B for the
+    pair; B is emptied for a single shape), or demo pose A with a copy of it with holes as B
+    (made in the background, with its ground truth, so the true correspondent and the hit rate
+    show)."""
     from ..core import demo, shapes
+    from ..core.mesh import MeshError
+    from ..core.meshio import load_mesh
 
     if key not in EXAMPLE_TITLES:
         raise ValueError(f"unknown example {key!r}; choose from {tuple(EXAMPLE_TITLES)}")
-    if key == "demo":
+    if key in ("demo", "demo-holes"):
         try:
             paths = demo.demo_files()
         except FileNotFoundError as exc:
             window.show_error(str(exc))
             return
-        window.open_paths([str(p) for p in paths])
-        return
-    if key == "demo-holes":
-        _open_perturbed_demo(window, "holes", 3)
+        if key == "demo":
+            for slot, path in enumerate(paths):
+                window.put_mesh(slot, FileSource(str(path)))
+            return
+        try:
+            original = load_mesh(paths[0])  # small: read here, so the copy can be made of it
+        except MeshError as exc:
+            window.show_error(str(exc))
+            return
+        window.put_mesh(0, ShapeSource(original))
+        window.put_mesh(1, PerturbationSource(original, "holes", 3, 0))
         return
     meshes = {"sphere-ellipsoid": (shapes.sphere(), shapes.ellipsoid()),
               "sphere": (shapes.sphere(), None), "ellipsoid": (shapes.ellipsoid(), None),
               "torus": (shapes.torus(), None)}[key]
-    # a file still being read would land on top of the example
-    for job in list(getattr(window, "jobs", [])):
-        if getattr(job, "stage", "") == "load":
-            job.cancel()
     for slot, mesh in enumerate(meshes):
-        window.session.set_mesh(slot, mesh, None)
-        if mesh is not None:
-            window.start_spectrum(slot)
-
-
-def _open_perturbed_demo(window, kind: str, strength: int) -> None:
-    """Demo pose A as A, and B made from it by the Perturb dock (background job, with its
-    ground truth, so the true correspondent and the hit rate show)."""
-    from ..core import demo
-    from ..core.mesh import MeshError
-    from ..core.meshio import load_mesh
-
-    dock = window.dock("perturb")
-    if dock is None:
-        window.show_error("this example needs the Perturb dock, which is not loaded")
-        return
-    try:
-        path = demo.demo_files()[0]
-        mesh = load_mesh(path)
-    except (FileNotFoundError, MeshError) as exc:
-        window.show_error(str(exc))
-        return
-    for job in list(getattr(window, "jobs", [])):
-        if getattr(job, "stage", "") == "load":
-            job.cancel()
-    window.session.set_mesh(0, mesh, str(path))
-    window.session.set_mesh(1, None, None)
-    window.start_spectrum(0)
-    dock.kind_box.setCurrentIndex(dock.kind_box.findData(kind))
-    dock.seed_box.setValue(0)
-    dock.show()
-    dock.raise_()
-    dock.make(strength)
+        window.put_mesh(slot, None if mesh is None else ShapeSource(mesh))
 
 
 def install_examples_menu(window) -> QMenu:

@@ -28,9 +28,11 @@ from ..core import Descriptors, Mesh, Spectrum, best_matches, compute_descriptor
 from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from ..core.correspondence import Correspondence, CorrespondenceError
 from ..core.distance import rank_of
+from ..core.perturb import Perturbation
+from .sources import FileSource, MeshSource
 
-__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "Session", "fast_descriptors",
-           "SLOT_NAMES", "COLORMAPS"]
+__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "Session",
+           "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
 
 log = logging.getLogger(__name__)
 
@@ -159,8 +161,8 @@ class Slot:
     Attributes
     ----------
     mesh : Mesh or None
-    path : str or None
-        Where the mesh came from (for Reload and the title).
+    source : MeshSource or None
+        Where the mesh came from (:mod:`.sources`; Reload reads it again).
     spectrum : Spectrum or None
         The spectrum the descriptors use (``full_spectrum`` truncated to N).
     full_spectrum : Spectrum or None
@@ -172,7 +174,7 @@ class Slot:
     """
 
     mesh: Optional[Mesh] = None
-    path: Optional[str] = None
+    source: Optional[MeshSource] = None
     spectrum: Optional[Spectrum] = None
     full_spectrum: Optional[Spectrum] = None
     values32: Optional[np.ndarray] = None
@@ -182,6 +184,31 @@ class Slot:
     def ready(self) -> bool:
         """The slot has descriptors: it can be picked and colored."""
         return self.values32 is not None
+
+    @property
+    def path(self) -> Optional[str]:
+        """The file the mesh was read from, if any."""
+        return getattr(self.source, "path", None)
+
+
+@dataclass(frozen=True, eq=False)
+class PerturbedPair:
+    """A perturbed copy in the session (the Perturb dock's lab): the mesh it was made from, the
+    result, and its ground truth.
+
+    Attributes
+    ----------
+    source_hash : str
+        The mesh the copy was made from.
+    result : Perturbation
+        The copy (``result.mesh``), how it was made, and ``result.ground_truth``.
+    truth : Correspondence
+        ``result.ground_truth`` as the core's type (source = the original, target = the copy).
+    """
+
+    source_hash: str
+    result: Perturbation
+    truth: Correspondence
 
 
 def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
@@ -212,6 +239,8 @@ class Session:
     ``slots_swapped()``
     ``field_changed()``
         :attr:`field_column` changed.
+    ``perturbation_changed()``
+        :attr:`perturbation` changed.
     """
 
     def __init__(self, parameters: Parameters | None = None):
@@ -233,21 +262,27 @@ class Session:
         #: The descriptor column the Fields dock shows (the energy the Signature dock marks),
         #: or None when no energy field is shown.
         self.field_column: Optional[int] = None
+        #: The perturbed copy in the slots, or None (see :meth:`set_perturbed`).
+        self.perturbation: Optional[PerturbedPair] = None
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
-                     "correspondence_changed", "slots_swapped", "field_changed"):
+                     "correspondence_changed", "slots_swapped", "field_changed",
+                     "perturbation_changed"):
             setattr(self, name, Event(name))
 
     # ------------------------------------------------------------------ slots
 
-    def set_mesh(self, slot: int, mesh: Optional[Mesh], path: Optional[str] = None) -> None:
+    def set_mesh(self, slot: int, mesh: Optional[Mesh], source=None) -> None:
         """Put ``mesh`` into ``slot`` (``None`` empties it). Its spectrum comes later.
 
+        ``source`` is where it came from (a :data:`~.sources.MeshSource`, or a file's path).
         A pick on this slot is dropped; a pick on the other slot is kept.
         """
+        if isinstance(source, (str, Path)):
+            source = FileSource(str(source))
         old = self.slots[slot].mesh
-        self.slots[slot] = Slot(mesh=mesh, path=path)
+        self.slots[slot] = Slot(mesh=mesh, source=source)
         if self.pick is not None and self.pick.slot == slot:
             self.pick = None
             self.pick_changed.emit(None)
@@ -300,6 +335,44 @@ class Session:
             self.mesh_changed.emit(slot)
         self._update_descriptors()
         self.pick_changed.emit(self.pick)
+
+    def set_perturbed(self, slot: int, mesh: Mesh, source, original: Mesh,
+                      result: Perturbation) -> None:
+        """Put the perturbed copy ``result.mesh`` (= ``mesh``) of ``original`` into ``slot``
+        (B: a ground truth maps B → A), with its ground truth as the session's correspondence.
+
+        Raises
+        ------
+        ValueError
+            ``slot`` is not B, or ``original`` is not the mesh in A (it was replaced meanwhile).
+        """
+        if slot != 1:
+            raise ValueError("a perturbed copy goes into B (its ground truth maps B → A)")
+        other = self.slots[1 - slot].mesh
+        if other is None or other.hash != original.hash:
+            raise ValueError(f"{SLOT_NAMES[1 - slot]} is no longer the mesh the copy was made "
+                             "from; the copy is dropped")
+        # the lab's state first: every event below already sees the new pair
+        self.perturbation = PerturbedPair(original.hash, result,
+                                          Correspondence(result.ground_truth,
+                                                         original.n_vertices))
+        self.set_mesh(slot, mesh, source)  # drops the ground truth of the mesh it replaces
+        self.perturbation_changed.emit()
+        # B's map to A is the session's ground truth: the green marker and the Pick dock show
+        # the true correspondent, none where a vertex has none (a hole, say)
+        self.set_correspondence(result.ground_truth)
+
+    def perturbation_slots(self) -> Optional[tuple[int, int]]:
+        """(slot of the original, slot of the copy) when both of :attr:`perturbation` are in
+        the session, else None."""
+        pair = self.perturbation
+        if pair is None:
+            return None
+        hashes = [s.mesh.hash if s.mesh is not None else None for s in self.slots]
+        for source in (0, 1):
+            if hashes[source] == pair.source_hash and hashes[1 - source] == pair.result.mesh.hash:
+                return source, 1 - source
+        return None
 
     # ------------------------------------------------------------------ parameters
 

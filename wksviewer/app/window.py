@@ -24,7 +24,8 @@ from .examples import install_examples_menu
 from .scene.viewer import Scene
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
-from .workers import Job, load_job, spectrum_job
+from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
+from .workers import Job, JobKind, ThreadJob, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER", "RECENT_LIMIT"]
 
@@ -35,6 +36,8 @@ RECENT_LIMIT = 8
 #: Where a dock's ``area`` puts it.
 _AREAS = {"left": Qt.LeftDockWidgetArea, "right": Qt.RightDockWidgetArea,
           "bottom": Qt.BottomDockWidgetArea, "top": Qt.TopDockWidgetArea}
+#: How long a job's warning stays in the status bar (ms).
+WARNING_MS = 15000
 #: The height the bottom row of docks gets.
 BOTTOM_DOCK_HEIGHT = 340
 
@@ -81,7 +84,7 @@ class MainWindow(QMainWindow):
     Notes
     -----
     What a dock may call is :class:`~.docks.DockHost`: :attr:`session`, :meth:`run_job`,
-    :meth:`show_error`, :meth:`show_message`, :meth:`open_file`, :meth:`start_spectrum` and
+    :meth:`show_error`, :meth:`show_message`, :meth:`put_mesh`, :meth:`start_spectrum` and
     :meth:`view_direction`. Everything else here is the window's own.
     """
 
@@ -359,48 +362,70 @@ class MainWindow(QMainWindow):
         for slot, path in enumerate(list(paths)[:2]):
             self.open_file(slot, str(path))
 
-    def open_file(self, slot: int, path: str) -> Job:
-        """Load ``path`` into ``slot`` in the background, then compute its spectrum.
+    def open_file(self, slot: int, path: str) -> Optional[Job]:
+        """Read the mesh file ``path`` into ``slot`` (see :meth:`put_mesh`)."""
+        return self.put_mesh(slot, FileSource(str(path)))
 
-        On failure the slot keeps what it had and the error is shown.
+    def put_mesh(self, slot: int, source: Optional[MeshSource]) -> Optional[Job]:
+        """Put the mesh of ``source`` into ``slot`` and start its spectrum: the one way in for a
+        file, drag and drop, Open Recent, the command line, an example and a perturbed copy.
+
+        The source is read in the background (a shape made in code goes in at once; None
+        empties the slot); a read still running for this slot is cancelled first. On failure
+        the slot keeps what it had and the error is shown. Returns the read's job, if any.
         """
-        for job in list(self.jobs):
-            if getattr(job, "slot", None) == slot and getattr(job, "stage", "") == "load":
+        for job in self.jobs:
+            if job.kind is JobKind.LOAD and job.slot == slot:
                 job.cancel()
-        job = load_job(str(path), parent=self)
-        job.slot, job.stage = slot, "load"
-        job.succeeded.connect(lambda mesh, slot=slot, path=str(path):
-                              self._on_loaded(slot, path, mesh))
+        if source is None:
+            self.session.set_mesh(slot, None)
+            return None
+        if isinstance(source, ShapeSource):
+            self._install(slot, Loaded(source, source.mesh))
+            return None
+        job = ThreadJob(f"{SLOT_NAMES[slot]}: {source.label}",
+                        lambda progress, cancel: load_source(source, progress, cancel),
+                        JobKind.LOAD, slot, parent=self)
+        job.succeeded.connect(lambda loaded, slot=slot: self._install(slot, loaded))
         job.failed.connect(self.show_error)
-        self.run_job(job, f"{SLOT_NAMES[slot]}: reading {Path(path).name}")
-        return job
+        return self.run_job(job)
 
-    def _on_loaded(self, slot: int, path: str, mesh) -> None:
-        self.session.set_mesh(slot, mesh, path)
-        self._add_recent(path)
-        if mesh.notes:
-            self.statusBar().showMessage(f"{mesh.name}: " + "; ".join(mesh.notes), 8000)
+    def _install(self, slot: int, loaded: Loaded) -> None:
+        s = self.session
+        if loaded.perturbation is not None:
+            try:
+                s.set_perturbed(slot, loaded.mesh, loaded.source, loaded.source.source,
+                                loaded.perturbation)
+            except ValueError as exc:
+                self.show_message(f"Perturb: {exc}", 8000)
+                return
+        else:
+            s.set_mesh(slot, loaded.mesh, loaded.source)
+        if isinstance(loaded.source, FileSource):
+            self._add_recent(loaded.source.path)
+        if loaded.mesh.notes:
+            self.show_message(f"{loaded.mesh.name}: " + "; ".join(loaded.mesh.notes), 8000)
         self.start_spectrum(slot)
 
     def start_spectrum(self, slot: int) -> Optional[Job]:
-        """Compute the spectrum of the mesh in ``slot`` in the background."""
+        """Compute the spectrum of the mesh in ``slot`` in the background (or return the job
+        already computing it)."""
         mesh = self.session.slots[slot].mesh
         if mesh is None:
             return None
         k = self.session.parameters.n_eigenpairs
-        for job in list(self.jobs):
-            if getattr(job, "mesh_hash", None) == mesh.hash and job.running:
+        for job in self.jobs:
+            if job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running:
                 if job.k == k:
                     return job  # the same mesh in both slots: one job fills both
                 job.cancel()
-        job = spectrum_job(mesh, k, label=f"{mesh.name}", parent=self)
-        job.mesh_hash, job.stage, job.k = mesh.hash, "spectrum", k
+        job = spectrum_job(mesh, k, f"{SLOT_NAMES[slot]}: spectrum of {mesh.name} ({k} "
+                                    "eigenpairs)", slot=slot, parent=self)
         job.succeeded.connect(self._on_spectrum)
         job.failed.connect(self.show_error)
-        job.cancelled.connect(lambda name=mesh.name: self.statusBar().showMessage(
+        job.cancelled.connect(lambda name=mesh.name: self.show_message(
             f"{name}: spectrum cancelled; Reload (F5) computes it again", 8000))
-        self.run_job(job, f"{SLOT_NAMES[slot]}: spectrum of {mesh.name} ({k} eigenpairs)")
-        return job
+        return self.run_job(job)
 
     def _on_spectrum(self, spectrum) -> None:
         # by content, not by slot: the user may have swapped A and B meanwhile
@@ -410,7 +435,7 @@ class MainWindow(QMainWindow):
                 notes = [f"{current.mesh.name}: {spectrum.k} eigenpairs"]
                 if spectrum.n_components > 1:
                     notes.append(f"{spectrum.n_components} connected components")
-                self.statusBar().showMessage(", ".join(notes), 6000)
+                self.show_message(", ".join(notes), 6000)
 
     def _start_missing_spectra(self) -> None:
         for slot in (0, 1):
@@ -418,10 +443,15 @@ class MainWindow(QMainWindow):
                 self.start_spectrum(slot)
 
     def run_job(self, job: Job, text: Optional[str] = None) -> Job:
-        """Run ``job`` with the status-bar progress bar and Cancel button."""
-        job.display = text or job.label
+        """Run ``job`` with the status-bar progress bar and Cancel button (``text``, if given,
+        becomes its label there); its warnings go to the status bar, and once it has finished
+        it is released."""
+        if text:
+            job.label = text
         self.jobs.append(job)
         job.progressed.connect(lambda *_: self._update_progress())
+        job.warned.connect(lambda message, job=job: self.show_message(
+            f"{job.label}: {message}", WARNING_MS))
         job.finished.connect(lambda job=job: self._job_finished(job))
         job.start()
         self._update_progress()
@@ -430,6 +460,7 @@ class MainWindow(QMainWindow):
     def _job_finished(self, job: Job) -> None:
         if job in self.jobs:
             self.jobs.remove(job)
+        job.deleteLater()  # with it go its connections and the closures they hold
         self._update_progress()
 
     def _update_progress(self) -> None:
@@ -441,7 +472,7 @@ class MainWindow(QMainWindow):
             return
         fraction = sum(j.fraction for j in running) / len(running)
         self.progress_bar.setValue(int(1000 * fraction))
-        text = " · ".join(f"{j.display}{': ' + j.message if j.message else ''}" for j in running)
+        text = " · ".join(f"{j.label}{': ' + j.message if j.message else ''}" for j in running)
         self.progress_label.setText(text[:140])
 
     def cancel_jobs(self) -> None:
@@ -453,8 +484,8 @@ class MainWindow(QMainWindow):
     def reload(self) -> None:
         """Read both files again (and recompute what changed)."""
         for slot, current in enumerate(self.session.slots):
-            if current.path:
-                self.open_file(slot, current.path)
+            if current.path:  # a file, or a perturbed copy read from one
+                self.put_mesh(slot, current.source)
 
     def swap(self) -> None:
         self.session.swap()

@@ -1,37 +1,47 @@
-"""Background jobs with progress and cancel: loading a mesh, computing a spectrum.
+"""Background jobs with progress, cancel and warnings: reading a mesh (from any
+:data:`~wksviewer.app.session.MeshSource`), computing a spectrum, and any other work a dock
+hands over (matching, hit rates).
 
-A :class:`Job` is a QObject living on the GUI thread. Its work runs elsewhere — a Python
-thread (:class:`ThreadJob`) or a ``spawn``-ed process (:class:`ProcessJob`) — and reports back
-only through Qt signals, which Qt queues onto the GUI thread. So slots connected to a job's
-signals may touch widgets and VTK; the work itself never does (DESIGN: threading).
+A :class:`Job` is a QObject living on the GUI thread. Its work runs in a Python thread — and,
+for a sparse spectrum, in a ``spawn``-ed child process the thread supervises — and reports
+back only through Qt signals, which Qt queues onto the GUI thread. So slots connected to a
+job's signals may touch widgets and VTK; the work itself never does.
 
-Signals: ``progressed(fraction, message)`` while running, then exactly one of
-``succeeded(result)``, ``failed(message)``, ``cancelled()``, and then ``finished()``.
-``failed`` carries plain words for the user, never a traceback (that goes to the log).
+Signals: ``progressed(fraction, message)`` and ``warned(text)`` while running, then exactly
+one of ``succeeded(result)``, ``failed(message)``, ``cancelled()``, and then ``finished()``.
+``failed`` carries plain words for the user, never a traceback (that goes to the log). A
+warning the work raises (say the eigensolver's ``CertificationWarning`` when it falls back to
+``eigsh``) comes out as ``warned``, in the thread's job or from the child process.
 
-Which spectra go to a subprocess: SciPy's ARPACK/SuperLU hold the GIL (a 50k-vertex ``eigsh``
-froze a heartbeat thread for 31 s), so every sparse solve — meshes above
-:data:`SUBPROCESS_MIN_VERTICES` — runs in a child process; small meshes, solved densely in
-well under a second, stay in a thread and skip the process start-up (about 1–2 s of imports).
-A spectrum already in the on-disk cache is read in a thread either way.
+Each job says what it is in typed fields: :attr:`Job.kind` (a :class:`JobKind`),
+:attr:`Job.slot` and :attr:`Job.mesh_hash` where they apply. After ``finished`` a job lets go
+of its work (the closure and the mesh it holds), and the window releases it (``deleteLater``).
+
+Which spectra go to a child process: SciPy's SuperLU and ARPACK hold the GIL for seconds, so
+every sparse solve (meshes above :data:`SUBPROCESS_MIN_VERTICES`) runs in a child process;
+small meshes, solved densely, stay in the thread and skip the process start-up. A spectrum
+already in the on-disk cache is read in the thread either way.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
 import multiprocessing
 import queue as queue_module
 import shutil
 import tempfile
 import threading
+import warnings
 from typing import Callable, Optional
 
 from qtpy.QtCore import QObject, Qt, Signal, Slot
 
 from ..core import Cancelled, MeshError, compute_spectrum
+from ..core.correspondence import CorrespondenceError
 from ..core.eigen import DENSE_LIMIT
 
-__all__ = ["Job", "ThreadJob", "ProcessJob", "load_job", "spectrum_job", "plain_error",
+__all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "plain_error",
            "SUBPROCESS_MIN_VERTICES"]
 
 log = logging.getLogger(__name__)
@@ -40,9 +50,19 @@ log = logging.getLogger(__name__)
 SUBPROCESS_MIN_VERTICES = DENSE_LIMIT
 
 
+class JobKind(enum.Enum):
+    """What a job does (how the window finds the jobs it must cancel or reuse)."""
+
+    LOAD = "load"          # a mesh into a slot, from a file, a shape or a perturbation
+    SPECTRUM = "spectrum"  # the spectrum of one mesh
+    MATCH = "match"        # the Match dock's greedy matching
+    HIT_RATE = "hit rate"  # the Perturb dock's hit rate
+    OTHER = "other"
+
+
 def plain_error(exc: BaseException, label: str) -> str:
-    """One line for the user. MeshError and ValueError messages already name the file."""
-    if isinstance(exc, MeshError):
+    """One line for the user. MeshError and CorrespondenceError messages already name the file."""
+    if isinstance(exc, (MeshError, CorrespondenceError)):
         return str(exc)
     if isinstance(exc, MemoryError):
         return f"{label}: not enough memory"
@@ -52,28 +72,75 @@ def plain_error(exc: BaseException, label: str) -> str:
     return f"{label}: unexpected {type(exc).__name__}: {text}"
 
 
+# ---------------------------------------------------------------- warnings of worker threads
+
+_route = threading.local()
+_routing_lock = threading.Lock()
+_previous_showwarning = warnings.showwarning
+
+
+def _showwarning(message, category, filename, lineno, file=None, line=None):
+    relay = getattr(_route, "relay", None)
+    if relay is None:
+        _previous_showwarning(message, category, filename, lineno, file, line)
+    else:
+        relay(f"{category.__name__}: {message}")
+
+
+def _install_routing() -> None:
+    """Send warnings raised in a job's thread to that job; every other thread's go where they
+    went before. Checked at each job's start, since a ``warnings.catch_warnings`` block
+    (a test runner's, say) puts its own hook back when it ends. (Wrapping the work itself in
+    ``catch_warnings`` would swap the process-wide hook under the other threads' feet.)"""
+    global _previous_showwarning
+    with _routing_lock:
+        if warnings.showwarning is not _showwarning:
+            _previous_showwarning = warnings.showwarning
+            warnings.showwarning = _showwarning
+
+
 class Job(QObject):
-    """A long computation with progress and cancel. Start it with :meth:`start`."""
+    """A long computation with progress and cancel. Start it with :meth:`start`.
+
+    Attributes
+    ----------
+    label : str
+        What the status bar calls it.
+    kind : JobKind
+    slot : int or None
+        The slot it fills (loads) or was started for (spectra).
+    mesh_hash : str or None
+        The mesh it works on (spectra).
+    """
 
     progressed = Signal(float, str)
+    warned = Signal(str)
     succeeded = Signal(object)
     failed = Signal(str)
     cancelled = Signal()
     finished = Signal()
-    # the worker side emits these two; queued connections bring them to this object's
-    # (the GUI) thread, where the public signals are emitted
+    # the worker side emits these; queued connections bring them to this object's (the GUI)
+    # thread, where the public signals are emitted
     _progress_from_worker = Signal(float, str)
+    _warning_from_worker = Signal(str)
     _finish_from_worker = Signal(str, object)
 
-    def __init__(self, label: str, parent: Optional[QObject] = None):
+    def __init__(self, label: str, kind: JobKind = JobKind.OTHER, slot: Optional[int] = None,
+                 mesh_hash: Optional[str] = None, parent: Optional[QObject] = None):
         super().__init__(parent)
         self.label = label
+        self.kind = kind
+        self.slot = slot
+        self.mesh_hash = mesh_hash
         self.fraction = 0.0
         self.message = ""
+        self.warnings: list[str] = []
         self._cancel = threading.Event()
         self._running = False
         self._outcome: Optional[str] = None
+        self._thread: Optional[threading.Thread] = None
         self._progress_from_worker.connect(self._relay_progress, Qt.QueuedConnection)
+        self._warning_from_worker.connect(self._relay_warning, Qt.QueuedConnection)
         self._finish_from_worker.connect(self._relay_finish, Qt.QueuedConnection)
 
     @Slot(float, str)
@@ -83,12 +150,18 @@ class Job(QObject):
         self.fraction, self.message = fraction, message
         self.progressed.emit(fraction, message)
 
+    @Slot(str)
+    def _relay_warning(self, text: str) -> None:
+        self.warnings.append(text)
+        self.warned.emit(text)
+
     @Slot(str, object)
     def _relay_finish(self, outcome: str, payload) -> None:
         if outcome == "succeeded" and self._cancel.is_set():
             outcome = "cancelled"  # a result that arrives after Cancel is dropped
         self._outcome = outcome
         self._running = False
+        self._release()
         if outcome == "succeeded":
             self.succeeded.emit(payload)
         elif outcome == "failed":
@@ -115,13 +188,51 @@ class Job(QObject):
 
     def start(self) -> "Job":
         self._running = True
-        self._start()
+        self._thread = threading.Thread(target=self._run, name=f"job {self.label}", daemon=True)
+        self._thread.start()
         return self
 
-    def _start(self) -> None:  # pragma: no cover - abstract
+    def wait(self, timeout: Optional[float] = None) -> bool:
+        """Block until the worker thread ends (for scripts, tests and benchmarks)."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+            return not self._thread.is_alive()
+        return True
+
+    # ------------------------------------------------------------ the worker side
+
+    def _body(self):  # pragma: no cover - abstract
+        """The work: returns (outcome, payload) for :meth:`_finish`."""
         raise NotImplementedError
 
-    # called from the worker side
+    def _release(self) -> None:
+        """Drop what the work held (subclasses: their inputs), so a finished job keeps no
+        mesh alive."""
+
+    def _run(self) -> None:
+        _install_routing()
+        _route.relay = self._warn
+        try:
+            outcome, payload = self._body()
+        except BaseException as exc:  # noqa: BLE001 - a bug here must still end the job
+            log.exception("job %s broke", self.label)
+            outcome, payload = "failed", plain_error(exc, self.label)
+        finally:
+            _route.relay = None
+        self._finish(outcome, payload)
+
+    def _report(self, fraction: float, message: str = "") -> None:
+        try:
+            self._progress_from_worker.emit(float(fraction), str(message))
+        except RuntimeError:  # closed meanwhile; the job is being cancelled
+            pass
+
+    def _warn(self, text: str) -> None:
+        try:
+            self._warning_from_worker.emit(str(text))
+        except RuntimeError:
+            pass
+
     def _finish(self, outcome: str, payload=None) -> None:
         try:
             self._finish_from_worker.emit(outcome, payload)
@@ -141,18 +252,40 @@ def _run_work(work: Callable, report: Callable, cancel: Callable, label: str):
     return "succeeded", result
 
 
+class ThreadJob(Job):
+    """Runs ``work(progress, cancel)`` in a Python thread.
+
+    ``work`` gets the core's progress/cancel protocol (:mod:`wksviewer.core.progress`) and
+    returns the result; raising :class:`~wksviewer.core.Cancelled` ends as ``cancelled``.
+    """
+
+    def __init__(self, label: str, work: Callable, kind: JobKind = JobKind.OTHER,
+                 slot: Optional[int] = None, mesh_hash: Optional[str] = None,
+                 parent: Optional[QObject] = None):
+        super().__init__(label, kind, slot, mesh_hash, parent)
+        self._work = work
+
+    def _body(self):
+        return _run_work(self._work, self._report, self.is_cancelled, self.label)
+
+    def _release(self) -> None:
+        self._work = None
+
+
+# ---------------------------------------------------------------- spectra
+
 def _run_process(mesh, k: int, cache, report: Callable, cancel: threading.Event, label: str,
-                 started: Callable = lambda process: None):
+                 started: Callable = lambda process: None, warn: Callable = lambda text: None):
     """Compute a spectrum in a spawned child (see :mod:`._spectrum_process`); returns
     (outcome, payload). Setting ``cancel`` terminates the child."""
     folder = tempfile.mkdtemp(prefix="wksviewer-spectrum-")  # the child's eigenvectors
     try:
-        return _supervise(folder, mesh, k, cache, report, cancel, label, started)
+        return _supervise(folder, mesh, k, cache, report, cancel, label, started, warn)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def _supervise(folder, mesh, k, cache, report, cancel, label, started):
+def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn):
     from ._spectrum_process import receive, spectrum_child
 
     context = multiprocessing.get_context("spawn")
@@ -185,6 +318,8 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started):
                 break
         if message[0] == "progress":
             report(message[1], message[2])
+        elif message[0] == "warning":
+            warn(message[1])
         elif message[0] == "done":
             try:
                 outcome, payload = "succeeded", receive(message[1], message[2])
@@ -201,90 +336,6 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started):
     return outcome, payload
 
 
-class _ThreadedJob(Job):
-    """A job whose body runs in one Python thread: subclasses define :meth:`_body`."""
-
-    def __init__(self, label: str, parent: Optional[QObject] = None):
-        super().__init__(label, parent)
-        self._thread: Optional[threading.Thread] = None
-
-    def _start(self) -> None:
-        self._thread = threading.Thread(target=self._run, name=f"job {self.label}", daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        try:
-            outcome, payload = self._body()
-        except BaseException as exc:  # noqa: BLE001 - a bug here must still end the job
-            log.exception("job %s broke", self.label)
-            outcome, payload = "failed", plain_error(exc, self.label)
-        self._finish(outcome, payload)
-
-    def _body(self):  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    def _report(self, fraction: float, message: str = "") -> None:
-        try:
-            self._progress_from_worker.emit(float(fraction), str(message))
-        except RuntimeError:  # closed meanwhile; the job is being cancelled
-            pass
-
-    def wait(self, timeout: Optional[float] = None) -> bool:
-        """Block until the worker thread ends (for scripts and benchmarks)."""
-        if self._thread is not None:
-            self._thread.join(timeout)
-            return not self._thread.is_alive()
-        return True
-
-
-class ThreadJob(_ThreadedJob):
-    """Runs ``work(progress, cancel)`` in a Python thread.
-
-    ``work`` gets the core's progress/cancel protocol (:mod:`wksviewer.core.progress`) and returns
-    the result; raising :class:`~wksviewer.core.Cancelled` ends as ``cancelled``.
-    """
-
-    def __init__(self, label: str, work: Callable, parent: Optional[QObject] = None):
-        super().__init__(label, parent)
-        self._work = work
-
-    def _body(self):
-        return _run_work(self._work, self._report, self.is_cancelled, self.label)
-
-
-class ProcessJob(_ThreadedJob):
-    """Computes a spectrum in a ``spawn``-ed child process (see the module docstring).
-
-    A monitor thread in this process relays the child's queue to the signals; Cancel
-    terminates the child, which stops ARPACK at once wherever it is.
-    """
-
-    def __init__(self, label: str, mesh, k: int, cache=True, parent: Optional[QObject] = None):
-        super().__init__(label, parent)
-        self._mesh, self._k, self._cache = mesh, int(k), cache
-        self.process = None
-
-    def _body(self):
-        def started(process):
-            self.process = process
-
-        return _run_process(self._mesh, self._k, self._cache, self._report, self._cancel,
-                            self.label, started)
-
-
-def load_job(path: str, parent: Optional[QObject] = None) -> ThreadJob:
-    """Read a mesh file in a thread. Result: :class:`~wksviewer.core.Mesh`."""
-    from ..core import load_mesh
-
-    def work(progress, cancel):
-        progress(0.0, "reading")
-        mesh = load_mesh(path)
-        progress(1.0, f"{mesh.n_vertices} vertices")
-        return mesh
-
-    return ThreadJob(f"{path}", work, parent)
-
-
 def _cached_spectrum(mesh, k: int, cache):
     """The cached spectrum, or None: ``compute_spectrum`` checks ``cancel`` only after the
     cache lookup, so a cancel that is always true reads the cache and computes nothing."""
@@ -296,36 +347,51 @@ def _cached_spectrum(mesh, k: int, cache):
         return None
 
 
-class _SpectrumJob(_ThreadedJob):
-    """Cache lookup, then the solve in this thread or in a child process (by mesh size)."""
+class SpectrumJob(Job):
+    """The spectrum of ``mesh`` with ``k`` eigenpairs: the cache, else a solve in this thread
+    (small meshes) or in a child process (see the module docstring).
 
-    def __init__(self, label, mesh, k, cache, parent=None):
-        super().__init__(label, parent)
-        self._mesh, self._k, self._cache = mesh, int(k), cache
+    Attributes
+    ----------
+    k : int
+    in_subprocess : bool
+        The solve runs in a child process.
+    process : multiprocessing.Process or None
+        That child, once started.
+    """
+
+    def __init__(self, label: str, mesh, k: int, cache=True, slot: Optional[int] = None,
+                 parent: Optional[QObject] = None):
+        super().__init__(label, JobKind.SPECTRUM, slot, mesh.hash, parent)
+        self._mesh, self.k, self._cache = mesh, int(k), cache
         self.in_subprocess = False
         self.process = None
 
+    def _release(self) -> None:
+        self._mesh = None
+
     def _body(self):
+        mesh, k, cache = self._mesh, self.k, self._cache
         self._report(0.0, "looking in the spectrum cache")
-        cached = _cached_spectrum(self._mesh, self._k, self._cache)
+        cached = _cached_spectrum(mesh, k, cache)
         if cached is not None:
             return "succeeded", cached
         if self._cancel.is_set():
             return "cancelled", None
-        if self._mesh.n_vertices > SUBPROCESS_MIN_VERTICES:
+        if mesh.n_vertices > SUBPROCESS_MIN_VERTICES:
             self.in_subprocess = True
 
             def started(process):
                 self.process = process
 
-            return _run_process(self._mesh, self._k, self._cache, self._report, self._cancel,
-                                self.label, started)
-        mesh, k, cache = self._mesh, self._k, self._cache
+            return _run_process(mesh, k, cache, self._report, self._cancel, self.label, started,
+                                self._warn)
         return _run_work(lambda p, c: compute_spectrum(mesh, k, cache=cache, progress=p,
                                                        cancel=c),
                          self._report, self.is_cancelled, self.label)
 
 
-def spectrum_job(mesh, k: int, label: str, cache=True, parent: Optional[QObject] = None) -> Job:
+def spectrum_job(mesh, k: int, label: str, cache=True, slot: Optional[int] = None,
+                 parent: Optional[QObject] = None) -> SpectrumJob:
     """The spectrum of ``mesh`` with ``k`` eigenpairs. Result: :class:`~wksviewer.core.Spectrum`."""
-    return _SpectrumJob(label, mesh, k, cache, parent)
+    return SpectrumJob(label, mesh, k, cache, slot, parent)

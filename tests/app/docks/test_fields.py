@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402,F401
+from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402
 
 pytestmark = pytest.mark.gui
 

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 pytest.importorskip("pytestqt")
 
-from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402,F401
+from ..conftest import dock  # noqa: E402
 
 pytestmark = pytest.mark.gui
 

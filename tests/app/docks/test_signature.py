@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("pytestqt")
 
 from wksviewer.core.teaching import log_normal_filters  # noqa: E402
-from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402,F401
+from ..conftest import core_descriptors, dock, steer  # noqa: E402
 
 pytestmark = pytest.mark.gui
 

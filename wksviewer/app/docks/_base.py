@@ -35,8 +35,9 @@ class DockHost(Protocol):
     def show_message(self, text: str, timeout_ms: int = 5000) -> None:
         """A passing note in the status bar."""
 
-    def open_file(self, slot: int, path: str) -> "Job":
-        """Read a mesh file into ``slot`` in the background, then start its spectrum."""
+    def put_mesh(self, slot: int, source) -> Optional["Job"]:
+        """Put the mesh of ``source`` (a :data:`~wksviewer.app.sources.MeshSource`) into
+        ``slot`` and start its spectrum; returns the job reading it, if any."""
 
     def start_spectrum(self, slot: int) -> Optional["Job"]:
         """Compute (or read from the cache) the spectrum of the mesh in ``slot``."""

@@ -28,7 +28,7 @@ from ...core.correspondence import Correspondence
 from ...core.evaluation import random_hit_rate
 from ...core.matching import Matching, match_pair
 from ...core.progress import sub_progress
-from ..workers import ThreadJob
+from ..workers import JobKind, ThreadJob
 from ._base import Dock
 
 __all__ = ["MatchResult", "compute_matching", "truth_from_session", "CorrespondenceLines",
@@ -282,7 +282,7 @@ class MatchDock(Dock):
                                     d.delta, band, count, candidates, truth, kind,
                                     progress=progress, cancel=cancel)
 
-        self.job = ThreadJob("match", work, parent=self)
+        self.job = ThreadJob("match", work, JobKind.MATCH, parent=self)
         self.job.succeeded.connect(self._done)
         self.job.failed.connect(self.host.show_error)
         self.job.cancelled.connect(lambda: self.readout.setText("Matching cancelled."))

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Optional
 
 import numpy as np
@@ -28,9 +27,10 @@ from qtpy.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                             QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
 
 from ...core.correspondence import Correspondence, ground_truth_path
-from ...core.perturb import PERTURBATIONS, STRENGTHS, Perturbation, perturb
+from ...core.perturb import PERTURBATIONS, STRENGTHS, Perturbation
 from ..session import SLOT_NAMES
-from ..workers import ThreadJob
+from ..sources import FROM_FILE, PerturbationSource
+from ..workers import Job, JobKind, ThreadJob
 from ._base import Dock
 
 __all__ = ["PerturbLab", "HitRate", "PerturbDock", "HIT_PERCENT", "REFERENCE_COUNT"]
@@ -44,8 +44,6 @@ HIT_PERCENT = 1.0
 REFERENCE_COUNT = 300
 #: Wait this long (ms) after the last band or σ change before measuring the hit rate again.
 HIT_RATE_DELAY_MS = 400
-#: The ``kind`` of a perturbed B read from files (``wksviewer perturb`` output).
-FROM_FILE = "file"
 
 GENERATED = [name for name, kind in PERTURBATIONS.items() if kind.function is not None]
 
@@ -71,47 +69,34 @@ def top_count(n_vertices: int, percent: float = HIT_PERCENT) -> int:
 
 
 class PerturbLab:
-    """A perturbed copy in a session, and its ground truth (no Qt).
+    """Readouts of the session's perturbed pair (:attr:`Session.perturbation
+    <wksviewer.app.session.Session.perturbation>`); no Qt, no state of its own.
 
     Parameters
     ----------
-    session : wksviewer.app.state.Session
+    session : wksviewer.app.session.Session
     """
 
     def __init__(self, session):
         self.session = session
-        self.result: Optional[Perturbation] = None
-        self.source_hash: Optional[str] = None
-        self.n_source = 0
-        self._targets_order: Optional[np.ndarray] = None
-        self._targets_start: Optional[np.ndarray] = None
 
-    def set_result(self, source, result: Perturbation) -> None:
-        """Remember that ``result.mesh`` was made from the mesh ``source``."""
-        self.result = result
-        self.source_hash = source.hash
-        self.n_source = source.n_vertices
-        truth = result.ground_truth
-        valid = truth >= 0
-        key = np.where(valid, truth, self.n_source)
-        self._targets_order = np.argsort(key, kind="stable")
-        counts = np.bincount(truth[valid], minlength=self.n_source)
-        self._targets_start = np.concatenate([[0], np.cumsum(counts)])
+    @property
+    def result(self) -> Optional[Perturbation]:
+        """The perturbed copy last made or read (whether or not it is still in a slot)."""
+        pair = self.session.perturbation
+        return None if pair is None else pair.result
+
+    @property
+    def n_source(self) -> int:
+        return self.session.perturbation.truth.n_source
 
     def slots(self) -> Optional[tuple[int, int]]:
         """(source slot, perturbed slot) when both meshes are in the session, else None."""
-        if self.result is None:
-            return None
-        hashes = [s.mesh.hash if s.mesh is not None else None for s in self.session.slots]
-        for source in (0, 1):
-            if hashes[source] == self.source_hash and hashes[1 - source] == self.result.mesh.hash:
-                return source, 1 - source
-        return None
+        return self.session.perturbation_slots()
 
     def targets(self, source_vertex: int) -> np.ndarray:
         """Vertices of the perturbed mesh that came from ``source_vertex`` (maybe none)."""
-        start, stop = self._targets_start[source_vertex], self._targets_start[source_vertex + 1]
-        return self._targets_order[start:stop]
+        return self.session.perturbation.truth.targets(source_vertex)
 
     def true_correspondents(self) -> Optional[np.ndarray]:
         """The pick's true correspondents on the other mesh ((t,) int64, maybe empty), or None
@@ -196,7 +181,6 @@ class PerturbDock(Dock):
         super().__init__(window)
         self.lab = PerturbLab(self.session)
         self.history: list[HitRate] = []
-        self.perturb_job: Optional[ThreadJob] = None
         self.hit_job: Optional[ThreadJob] = None
         self.measured_key = None
         self._sweep: list[int] = []
@@ -289,6 +273,7 @@ class PerturbDock(Dock):
         self.stronger_button.clicked.connect(lambda: self.step(+1))
         s = self.session
         s.mesh_changed.connect(lambda slot: self._refresh())
+        s.perturbation_changed.connect(self._on_perturbation)
         s.distances_changed.connect(self._refresh_pick)
         s.descriptors_changed.connect(self._schedule_hit_rate)
         s.parameters_changed.connect(self._on_parameters)
@@ -300,7 +285,7 @@ class PerturbDock(Dock):
     def kind(self) -> str:
         return self.kind_box.currentData()
 
-    def make(self, strength: Optional[int] = None) -> Optional[ThreadJob]:
+    def make(self, strength: Optional[int] = None) -> Optional[Job]:
         """Perturb A in the background; the result goes into B. Returns the job."""
         source = self.session.slots[0].mesh
         if source is None:
@@ -310,20 +295,17 @@ class PerturbDock(Dock):
         if strength is not None:
             self.strength_box.setValue(strength)
         kind, level, seed = self.kind, self.strength_box.value(), self.seed_box.value()
-        if self.perturb_job is not None and self.perturb_job.running:
-            self.perturb_job.cancel()
-
-        def work(progress, cancel):
-            return perturb(source, kind, level, seed, progress=progress, cancel=cancel)
-
-        job = ThreadJob(f"{PERTURBATIONS[kind].title} {level}", work, parent=self)
-        job.succeeded.connect(lambda result, source=source: self._on_perturbed(source, result))
-        job.failed.connect(self._on_failed)
-        job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
-        self.perturb_job = job
         self.summary_label.setText(f"making {PERTURBATIONS[kind].title} {level} from "
                                    f"{source.name}…")
-        self.host.run_job(job, f"Perturb: {PERTURBATIONS[kind].title}, strength {level}")
+        return self._put(PerturbationSource(source, kind, level, seed))
+
+    def _put(self, source: PerturbationSource) -> Optional[Job]:
+        """B from ``source`` through the window's one way in; a failed or cancelled read
+        stops a comparison."""
+        job = self.host.put_mesh(1, source)
+        if job is not None:
+            job.failed.connect(self._on_failed)
+            job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
         return job
 
     def step(self, direction: int) -> None:
@@ -345,30 +327,16 @@ class PerturbDock(Dock):
             truth = chosen
         self.open_perturbed(path, truth)
 
-    def open_perturbed(self, mesh_path, truth_path=None) -> Optional[ThreadJob]:
+    def open_perturbed(self, mesh_path, truth_path=None) -> Optional[Job]:
         """Read a perturbed copy of A and its map (``OUT.gt.txt`` beside it by default) in
         the background; B becomes that mesh, with the map as its ground truth."""
         source = self.session.slots[0].mesh
         if source is None:
             self.host.show_error("Perturb: open A (the mesh it was made from) first")
             return None
-        truth_path = ground_truth_path(mesh_path) if truth_path is None else truth_path
-
-        def work(progress, cancel):
-            from ...core import load_mesh
-
-            progress(0.0, "reading")
-            mesh = load_mesh(mesh_path)
-            truth = Correspondence.read(truth_path, source.n_vertices,
-                                        mesh.n_vertices).source_of_target
-            return Perturbation(mesh, truth, FROM_FILE, 0, 0, f"read with {Path(truth_path).name}")
-
-        job = ThreadJob(str(mesh_path), work, parent=self)
-        job.succeeded.connect(lambda result, source=source: self._on_perturbed(
-            source, result, str(mesh_path)))
-        job.failed.connect(self._on_failed)
-        self.host.run_job(job, f"Perturb: reading {Path(mesh_path).name}")
-        return job
+        return self._put(PerturbationSource(source, path=str(mesh_path),
+                                            truth_path=None if truth_path is None
+                                            else str(truth_path)))
 
     def compare_all(self) -> None:
         """Make B at every strength in turn; each one's hit rate lands in the table."""
@@ -382,20 +350,16 @@ class PerturbDock(Dock):
 
     def _on_failed(self, message: str) -> None:
         self._stop_sweep("failed")
-        self.summary_label.setText(message)
-        self.host.show_error(message)
+        self.summary_label.setText(message)  # the window has shown the error
 
-    def _on_perturbed(self, source, result: Perturbation, path: Optional[str] = None) -> None:
-        s = self.session
-        if s.slots[0].mesh is None or s.slots[0].mesh.hash != source.hash:
-            self._stop_sweep("A changed")  # A was replaced while the job ran: drop the result
-            return
-        self.lab.set_result(source, result)
+    def _on_perturbation(self) -> None:
+        """A new perturbed copy is in B: measure it afresh and show how it was made."""
         self.measured_key = None
-        s.set_mesh(1, result.mesh, path)  # drops the ground truth of the B it replaces
-        # B's map to A is the session's ground truth: the viewer's green marker and the info
-        # panel show the true correspondent, None where a vertex has none (a hole, say)
-        s.set_correspondence(result.ground_truth)
+        result = self.lab.result
+        if result is not None and result.kind in GENERATED:
+            self.kind_box.setCurrentIndex(self.kind_box.findData(result.kind))
+            self.strength_box.setValue(result.strength)
+            self.seed_box.setValue(result.seed)
         job = self.host.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
             job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
@@ -430,7 +394,7 @@ class PerturbDock(Dock):
         def work(progress, cancel):
             return measure_hit_rate(inputs, progress=progress, cancel=cancel)
 
-        job = ThreadJob("hit rate", work, parent=self)
+        job = ThreadJob("hit rate", work, JobKind.HIT_RATE, parent=self)
         job.succeeded.connect(lambda rate, key=key: self._on_hit_rate(key, rate))
         job.failed.connect(self._on_failed)
         job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
