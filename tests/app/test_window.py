@@ -69,7 +69,7 @@ def test_click_picks_the_vertex_and_colors_both_meshes(two, qtbot, spectra):
     # k lines, ending where the k best matches of B are on screen
     settle(qtbot, window)
     k = window.session.parameters.n_matches
-    assert window.scene.lines.GetNumberOfCells() == k
+    assert window.scene.pick_lines.n_lines == k
     best = np.argsort(core[1], kind="stable")[:k]
     np.testing.assert_allclose(np.sort(core[1][window.scene.line_targets]), core[1][best],
                                rtol=1e-4)
@@ -98,7 +98,8 @@ def test_click_picks_the_vertex_and_colors_both_meshes(two, qtbot, spectra):
     # markers and lines are not pickable
     for poly, actor in (*window.scene.pick_markers, *window.scene.match_markers):
         assert not actor.GetPickable()
-    assert not window.scene.lines_actor.GetPickable()
+    assert not window.scene.pick_lines.actor.GetPickable()
+    assert not window.scene.best_line.actor.GetPickable()
 
 
 def test_sliders_recompute_only_what_they_change(two, qtbot):
@@ -130,7 +131,7 @@ def test_sliders_recompute_only_what_they_change(two, qtbot):
         steer(window).k_slider.setValue(value)
     qtbot.waitUntil(lambda: window.session.parameters.n_matches == 12, timeout=5000)
     settle(qtbot, window)
-    assert window.scene.lines.GetNumberOfCells() == 12
+    assert window.scene.pick_lines.n_lines == 12
     assert window.session.counts["descriptors"] == counts["descriptors"]
 
     steer(window).colormap_box.setCurrentText("viridis")

@@ -241,6 +241,8 @@ class Session:
         :attr:`field_column` changed.
     ``perturbation_changed()``
         :attr:`perturbation` changed.
+    ``match_changed()``
+        :attr:`match` or :attr:`match_lines_visible` changed.
     """
 
     def __init__(self, parameters: Parameters | None = None):
@@ -264,11 +266,16 @@ class Session:
         self.field_column: Optional[int] = None
         #: The perturbed copy in the slots, or None (see :meth:`set_perturbed`).
         self.perturbation: Optional[PerturbedPair] = None
+        #: The Match dock's result (a MatchResult: the matched pairs, their errors and colors),
+        #: or None; dropped whenever the meshes, their descriptors or the ground truth change.
+        self.match = None
+        #: Whether the scene draws :attr:`match`'s lines.
+        self.match_lines_visible = True
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
                      "correspondence_changed", "slots_swapped", "field_changed",
-                     "perturbation_changed"):
+                     "perturbation_changed", "match_changed"):
             setattr(self, name, Event(name))
 
     # ------------------------------------------------------------------ slots
@@ -293,6 +300,7 @@ class Session:
             self.correspondence = None
             self.correspondence_path = None
             self.correspondence_changed.emit()
+        self._drop_match()
         self.mesh_changed.emit(slot)
         self._update_descriptors()
 
@@ -323,6 +331,7 @@ class Session:
 
     def swap(self) -> None:
         """Exchange A and B, keeping the pick on the same mesh."""
+        self._drop_match()  # its lines go from A to B
         self.slots.reverse()
         if self.correspondence is not None:
             # the map still goes from the same mesh to the same mesh; only its slot moved
@@ -427,6 +436,22 @@ class Session:
             self.field_column = column
             self.field_changed.emit()
 
+    # ------------------------------------------------------------------ matching
+
+    def set_match(self, result) -> None:
+        """The Match dock's result for the pair as it is now (or None)."""
+        self.match = result
+        self.match_changed.emit()
+
+    def show_match_lines(self, visible: bool) -> None:
+        if bool(visible) != self.match_lines_visible:
+            self.match_lines_visible = bool(visible)
+            self.match_changed.emit()
+
+    def _drop_match(self) -> None:
+        if self.match is not None:
+            self.set_match(None)
+
     # ------------------------------------------------------------------ correspondence
 
     def set_correspondence(self, mapping: Optional[np.ndarray], path: Optional[str] = None):
@@ -463,6 +488,7 @@ class Session:
         self.correspondence = mapping
         self.correspondence_slot = 1
         self.correspondence_path = path if mapping is not None else None
+        self._drop_match()
         self.correspondence_changed.emit()
         self._update_distances()
 
@@ -547,6 +573,7 @@ class Session:
         return DESCRIPTOR_NAMES[self.parameters.kind]
 
     def _update_descriptors(self) -> None:
+        self._drop_match()
         ready = [i for i, s in enumerate(self.slots) if s.spectrum is not None]
         for current in self.slots:
             current.values32 = None

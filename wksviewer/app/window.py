@@ -288,6 +288,7 @@ class MainWindow(QMainWindow):
         s.distances_changed.connect(self._on_distances_changed)
         s.correspondence_changed.connect(self._on_distances_changed)
         s.correspondence_changed.connect(self._sync_actions)
+        s.match_changed.connect(self._on_match_changed)
 
     def _on_mesh_changed(self, slot: int) -> None:
         self.scene.set_mesh(slot, self.session.slots[slot].mesh)
@@ -316,6 +317,17 @@ class MainWindow(QMainWindow):
         self.scene.set_scalar_title(f"{s.kind_name} distance, {metric}\n{scale}")
         self.scene.show_distances(s.distances)
         self.scene.show_pick(s.pick, s.matches, s.true_correspondent())
+        self.request_render()
+
+    def _on_match_changed(self) -> None:
+        s = self.session
+        meshes = [slot.mesh for slot in s.slots]
+        if s.match is None or not s.match_lines_visible or None in meshes:
+            self.scene.hide_match_lines()
+        else:
+            pairs = s.match.matching
+            self.scene.show_match_lines(meshes[0].vertices[pairs.source],
+                                        meshes[1].vertices[pairs.target], s.match.colors())
         self.request_render()
 
     def request_render(self) -> None:

@@ -88,7 +88,7 @@ def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pa
     assert (pair["truth"][result.matching.source] == result.matching.target).all()
     assert "15 of 15 within" in dock.readout.text() and "hit rate at 1 %: 100 %" in dock.readout.text()
     # one line per pair, from the source's place in A's viewport to the target's in B's
-    ends = dock.lines.end_points()
+    ends = window.scene.match_lines.end_points()
     assert ends.shape == (15, 2, 2)
     for (start, end), a, b in zip(ends, result.matching.source, result.matching.target):
         assert np.allclose(start, display_point(window.scene.renderers[0],
@@ -100,16 +100,16 @@ def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pa
     # the lines follow the camera
     window.scene.renderers[0].GetActiveCamera().Azimuth(30)
     settle(qtbot, window)
-    moved = dock.lines.end_points()
+    moved = window.scene.match_lines.end_points()
     assert not np.allclose(moved[:, 0], ends[:, 0], atol=1.0)
     # hiding, and a new σ (new descriptors) takes the stale lines away
     dock.show_box.setChecked(False)
-    assert not dock.lines.visible
+    assert not window.scene.match_lines.visible
     dock.show_box.setChecked(True)
-    assert dock.lines.visible
+    assert window.scene.match_lines.visible
     session.set_parameters(variance=5.0)
     settle(qtbot, window)
-    assert dock.result is None and not dock.lines.visible
+    assert dock.result is None and not window.scene.match_lines.visible
     assert "Match again" in dock.readout.text()
 
 

@@ -10,8 +10,10 @@ green within 0.05, orange within 0.15, red beyond. Without it the lines are one 
 readout also gives the pair's hit rate: the share of random reference vertices of A whose true
 correspondent is among the best 1 % of B's vertices (:func:`~wksviewer.core.evaluation.match_ranks`).
 
-:func:`compute_matching` is the work and has no Qt in it; :class:`CorrespondenceLines` draws the
-lines in the scene's 2D overlay, re-projected before every render so they follow the cameras.
+:func:`compute_matching` is the work and has no Qt in it. Its result is session state
+(:attr:`Session.match <wksviewer.app.session.Session.match>`), which the window draws as lines
+across the viewports; the session drops it when the pair, its descriptors or the ground truth
+change.
 """
 
 from __future__ import annotations
@@ -31,8 +33,8 @@ from ...core.progress import sub_progress
 from ..workers import JobKind, ThreadJob
 from ._base import Dock
 
-__all__ = ["MatchResult", "compute_matching", "truth_from_session", "CorrespondenceLines",
-           "MatchDock", "GOOD_ERROR", "FAIR_ERROR"]
+__all__ = ["MatchResult", "compute_matching", "truth_from_session", "MatchDock", "GOOD_ERROR",
+           "FAIR_ERROR"]
 
 log = logging.getLogger(__name__)
 
@@ -130,89 +132,6 @@ def compute_matching(mesh_a, mesh_b, values_a, values_b, metric: str, delta: flo
     return MatchResult(pair.matching, pair.errors, hit, n_references, kind)
 
 
-class CorrespondenceLines:
-    """Lines between points of the two viewports, in the scene's 2D overlay.
-
-    Parameters
-    ----------
-    scene : wksviewer.app.scene.Scene
-    """
-
-    def __init__(self, scene):
-        import pyvista as pv
-        import vtk
-
-        from ..scene.viewer import world_to_display
-
-        self._pv, self._vtk, self._project = pv, vtk, world_to_display
-        self.scene = scene
-        self.poly = vtk.vtkPolyData()
-        self.poly.SetPoints(vtk.vtkPoints())
-        self.poly.SetLines(vtk.vtkCellArray())
-        mapper = vtk.vtkPolyDataMapper2D()
-        mapper.SetInputData(self.poly)
-        mapper.SetScalarModeToUseCellData()
-        mapper.SetColorModeToDirectScalars()
-        self.actor = vtk.vtkActor2D()
-        self.actor.SetMapper(mapper)
-        self.actor.GetProperty().SetLineWidth(2.0)
-        self.actor.PickableOff()
-        self.actor.SetVisibility(False)
-        scene.overlay.AddViewProp(self.actor)
-        self.points_a = np.zeros((0, 3))
-        self.points_b = np.zeros((0, 3))
-        self.colors = np.zeros((0, 3), np.uint8)
-        scene.overlay.AddObserver("StartEvent", lambda *_: self._reproject())
-
-    def show(self, points_a: np.ndarray, points_b: np.ndarray, colors: np.ndarray) -> None:
-        """Lines from ``points_a[i]`` (A's viewport) to ``points_b[i]`` (B's), (m, 3) each."""
-        self.points_a = np.asarray(points_a, np.float64).reshape(-1, 3)
-        self.points_b = np.asarray(points_b, np.float64).reshape(-1, 3)
-        self.colors = np.asarray(colors, np.uint8).reshape(-1, 3)
-        self._reproject()
-
-    def hide(self) -> None:
-        self.points_a = self.points_b = np.zeros((0, 3))
-        self.colors = np.zeros((0, 3), np.uint8)
-        self._reproject()
-
-    @property
-    def visible(self) -> bool:
-        return bool(self.actor.GetVisibility())
-
-    def end_points(self) -> np.ndarray:
-        """(m, 2, 2) display coordinates of each line's two ends (for tests)."""
-        points = self.poly.GetPoints()
-        if not self.visible or points is None or points.GetNumberOfPoints() == 0:
-            return np.zeros((0, 2, 2))
-        xy = self._pv.convert_array(points.GetData())[:, :2]
-        return xy.reshape(-1, 2, 2).copy()
-
-    def _reproject(self) -> None:
-        m = self.points_a.shape[0]
-        if m == 0:
-            self.actor.SetVisibility(False)
-            return
-        renderers = self.scene.renderers
-        points = np.zeros((2 * m, 3))
-        points[0::2, :2] = self._project(renderers[0], self.points_a)
-        points[1::2, :2] = self._project(renderers[1], self.points_b)
-        vtk, pv = self._vtk, self._pv
-        vtk_points = vtk.vtkPoints()
-        vtk_points.SetData(pv.convert_array(points))
-        self.poly.SetPoints(vtk_points)
-        lines = vtk.vtkCellArray()
-        lines.SetData(pv.convert_array(np.arange(0, 2 * m + 1, 2, dtype=np.int64),
-                                       array_type=vtk.VTK_ID_TYPE),
-                      pv.convert_array(np.arange(2 * m, dtype=np.int64),
-                                       array_type=vtk.VTK_ID_TYPE))
-        self.poly.SetLines(lines)
-        colors = pv.convert_array(np.ascontiguousarray(self.colors), name="colors")
-        self.poly.GetCellData().SetScalars(colors)
-        self.poly.Modified()
-        self.actor.SetVisibility(True)
-
-
 class MatchDock(Dock):
     """The dock's widgets and the job that fills them."""
 
@@ -223,9 +142,7 @@ class MatchDock(Dock):
 
     def __init__(self, window):
         super().__init__(window)
-        self.result: Optional[MatchResult] = None
         self.job = None
-        self.lines = CorrespondenceLines(window.scene)
 
         body = QWidget(self)
         layout = QVBoxLayout(body)
@@ -248,7 +165,7 @@ class MatchDock(Dock):
         layout.addWidget(self.match_button)
         self.show_box = QCheckBox("Show lines", body)
         self.show_box.setChecked(True)
-        self.show_box.toggled.connect(self._redraw)
+        self.show_box.toggled.connect(self.session.show_match_lines)
         layout.addWidget(self.show_box)
         self.readout = QLabel("Load two meshes, then Match.", body)
         self.readout.setWordWrap(True)
@@ -256,9 +173,13 @@ class MatchDock(Dock):
         layout.addStretch(1)
         self.setWidget(body)
 
+        # the session drops its match when the pair, the descriptors or the ground truth
+        # change; a matching still running for the old pair is of no use either
         for event in (self.session.mesh_changed, self.session.descriptors_changed,
                       self.session.slots_swapped, self.session.correspondence_changed):
-            event.connect(self._invalidate)
+            event.connect(self._cancel)
+        self.session.match_changed.connect(self._show)
+        self._shown = None
 
     # ---------------------------------------------------------------- actions
 
@@ -291,25 +212,25 @@ class MatchDock(Dock):
         self.readout.setText("Matching…")
         self.host.run_job(self.job, "Match")
 
-    def _done(self, result: MatchResult) -> None:
-        self.result = result
-        self.readout.setText(result.describe())
-        self._redraw()
+    @property
+    def result(self) -> Optional[MatchResult]:
+        """The session's match (what this dock computed last, while it still applies)."""
+        return self.session.match
 
-    def _invalidate(self, *_) -> None:
+    def _done(self, result: MatchResult) -> None:
+        self.session.set_match(result)
+
+    def _cancel(self, *_) -> None:
         if self.job is not None and self.job.running:
             self.job.cancel()
-        if self.result is not None:
-            self.result = None
-            self.readout.setText("The pair or its descriptors changed: Match again.")
-        self._redraw()
 
-    def _redraw(self, *_) -> None:
-        result = self.result
-        meshes = [slot.mesh for slot in self.session.slots]
-        if result is None or not self.show_box.isChecked() or None in meshes:
-            self.lines.hide()
-        else:
-            self.lines.show(meshes[0].vertices[result.matching.source],
-                            meshes[1].vertices[result.matching.target], result.colors())
-        self.host.scene.render()
+    def _show(self) -> None:
+        result = self.session.match
+        if result is not None:
+            self.readout.setText(result.describe())
+        elif self._shown is not None:
+            self.readout.setText("The pair or its descriptors changed: Match again.")
+        self._shown = result
+        self.show_box.blockSignals(True)
+        self.show_box.setChecked(self.session.match_lines_visible)
+        self.show_box.blockSignals(False)

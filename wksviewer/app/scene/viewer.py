@@ -1,11 +1,10 @@
-"""What the viewer draws, with pyvista/VTK: two viewports (A left, B right) in one render window.
+"""The main view, with pyvista/VTK: two viewports (A left, B right) in one render window.
 
-Every actor is made once — the surfaces when a mesh is loaded, the markers, match lines and
+Every actor is made once — the surfaces when a mesh is loaded, the markers, the lines and
 the scalar bar when the scene is built — and afterwards only its data changes (new scalars,
-new points), so a pick adds no actor. The match lines join points in two different viewports,
-which no 3D actor can do; they are a 2D actor on an overlay renderer (layer 1, covering the
-whole window, not interactive), and their end points are projected from the two cameras
-each time the window renders, so they follow rotation, zoom and free cameras.
+new points), so a pick adds no actor. The lines from the pick to its best matches and the
+Match dock's pairs join points in the two viewports: two :class:`~.lines.CrossLines` on one
+overlay renderer.
 
 The surfaces are pickable; markers and lines are not.
 """
@@ -17,6 +16,8 @@ from typing import Callable, Optional
 import numpy as np
 import pyvista as pv
 import vtk
+
+from .lines import CrossLines, world_to_display
 
 __all__ = ["Scene", "world_to_display", "SURFACE_COLOR"]
 
@@ -30,31 +31,6 @@ LOG_FLOOR_QUANTILE = 0.005
 FIT_ZOOM = 1.6
 #: A press and release further apart than this (pixels) is a drag, not a pick.
 CLICK_TOLERANCE = 3
-
-
-def world_to_display(renderer, points: np.ndarray) -> np.ndarray:
-    """Display (window pixel, origin bottom left) coordinates of world points.
-
-    Parameters
-    ----------
-    renderer : vtkRenderer
-    points : (n, 3) float
-
-    Returns
-    -------
-    (n, 2) float64
-    """
-    points = np.asarray(points, np.float64).reshape(-1, 3)
-    camera = renderer.GetActiveCamera()
-    matrix = camera.GetCompositeProjectionTransformMatrix(renderer.GetTiledAspectRatio(), -1, 1)
-    m = np.array([[matrix.GetElement(i, j) for j in range(4)] for i in range(4)])
-    h = np.c_[points, np.ones(len(points))] @ m.T
-    ndc = h[:, :2] / h[:, 3:4]
-    x0, y0, x1, y1 = renderer.GetViewport()
-    width, height = renderer.GetRenderWindow().GetSize()
-    x = (x0 + (ndc[:, 0] + 1) / 2 * (x1 - x0)) * width
-    y = (y0 + (ndc[:, 1] + 1) / 2 * (y1 - y0)) * height
-    return np.c_[x, y]
 
 
 def _lookup_table(colormap: str) -> vtk.vtkLookupTable:
@@ -106,10 +82,6 @@ class Scene:
         self.scalar_range = (1.0, 2.0)
         self.match_range = (0.0, 1.0)
         self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
-        self._line_source = None  # (slot, xyz) of the picked vertex
-        self._line_target_slot = None
-        self._line_ends = np.zeros((0, 3))
-        self._line_distances = np.zeros(0)
         for renderer in self.renderers:
             renderer.set_background("#26292e", top="#3b4048")
         self._build_markers()
@@ -153,27 +125,9 @@ class Scene:
         window.AddRenderer(overlay)
         self.overlay = overlay
 
-        def line_actor(width):
-            poly = vtk.vtkPolyData()
-            poly.SetPoints(vtk.vtkPoints())
-            poly.SetLines(vtk.vtkCellArray())
-            mapper = vtk.vtkPolyDataMapper2D()
-            mapper.SetInputData(poly)
-            mapper.SetLookupTable(self.match_lut)
-            mapper.UseLookupTableScalarRangeOn()
-            mapper.SetScalarModeToUseCellData()
-            actor = vtk.vtkActor2D()
-            actor.SetMapper(mapper)
-            actor.GetProperty().SetLineWidth(width)
-            actor.PickableOff()
-            actor.SetVisibility(False)
-            overlay.AddViewProp(actor)
-            return poly, actor
-
-        self.best_line, self.best_line_actor = line_actor(5.0)  # drawn first: under the rest
-        self.lines, self.lines_actor = line_actor(1.5)
-        self.best_line_actor.GetMapper().ScalarVisibilityOff()
-        self.best_line_actor.GetProperty().SetColor(pv.Color(BEST_COLOR).float_rgb)
+        # the pick's best-match line first (under the rest), then its lines to the k best
+        self.best_line = CrossLines(overlay, self.renderers, 5.0, color=BEST_COLOR)
+        self.pick_lines = CrossLines(overlay, self.renderers, 1.5, lookup_table=self.match_lut)
 
         bar = vtk.vtkScalarBarActor()
         bar.SetLookupTable(self.lut)
@@ -207,6 +161,8 @@ class Scene:
         title.SetVisibility(False)
         overlay.AddViewProp(title)
         self.scalar_title = title
+        # the Match dock's pairs, on top
+        self.match_lines = CrossLines(overlay, self.renderers, 2.0)
         overlay.AddObserver("StartEvent", lambda *_: self._project_lines())
 
     def _install_picking(self) -> None:
@@ -351,7 +307,6 @@ class Scene:
         poly, actor = self.pick_markers[pick.slot]
         poly.shallow_copy(_points(xyz))
         actor.SetVisibility(True)
-        self._line_source = (pick.slot, xyz)
         if matches is not None and matches.indices.size and self.meshes[matches.target] is not None:
             target = self.meshes[matches.target]
             ends = target.vertices[matches.indices]
@@ -364,9 +319,9 @@ class Scene:
             poly, actor = self.best_markers[matches.target]
             poly.shallow_copy(_points(ends[0]))
             actor.SetVisibility(True)
-            self._line_target_slot = matches.target
-            self._line_ends = ends
-            self._line_distances = np.asarray(matches.distances, np.float64)
+            self.pick_lines.set(pick.slot, xyz, matches.target, ends,
+                                scalars=np.asarray(matches.distances, np.float64))
+            self.best_line.set(pick.slot, xyz, matches.target, ends[:1])
             low, high = float(matches.distances[0]), float(matches.distances[-1])
             self.match_range = (low, high if high > low else low + 1e-12)
             self.match_lut.SetRange(*self.match_range)
@@ -376,57 +331,31 @@ class Scene:
                 poly, actor = self.true_markers[matches.target]
                 poly.shallow_copy(_points(target.vertices[true_vertex]))
                 actor.SetVisibility(True)
-        self._project_lines()
 
     def hide_pick(self) -> None:
         for poly, actor in (*self.pick_markers, *self.match_markers, *self.best_markers,
                             *self.true_markers):
             actor.SetVisibility(False)
-        self._line_source = None
-        self._line_target_slot = None
-        self._line_ends = np.zeros((0, 3))
         self.line_targets = np.zeros(0, np.int64)
-        self._project_lines()
+        self.pick_lines.clear()
+        self.best_line.clear()
+
+    def show_match_lines(self, starts: np.ndarray, ends: np.ndarray, colors: np.ndarray) -> None:
+        """The Match dock's pairs: a line from ``starts[i]`` in A to ``ends[i]`` in B, (m, 3)
+        each, in the (m, 3) uint8 ``colors``."""
+        self.match_lines.set(0, starts, 1, ends, colors=colors)
+
+    def hide_match_lines(self) -> None:
+        self.match_lines.clear()
 
     def _project_lines(self) -> None:
-        """Recompute the 2D end points of the match lines from the current cameras."""
-        if self._line_source is None or self._line_target_slot is None or \
-                not len(self._line_ends):
-            self.lines_actor.SetVisibility(False)
-            self.best_line_actor.SetVisibility(False)
-            return
-        slot, xyz = self._line_source
-        start = world_to_display(self.renderers[slot], xyz)[0]
-        ends = world_to_display(self.renderers[self._line_target_slot], self._line_ends)
-        k = len(ends)
-        points = np.zeros((k + 1, 3))
-        points[0, :2] = start
-        points[1:, :2] = ends
-        # line i joins point 0 (the pick) and point i + 1 (match i)
-        connectivity = np.c_[np.zeros(k, np.int64), np.arange(1, k + 1)].ravel()
-        for poly, count in ((self.lines, k), (self.best_line, 1)):
-            vtk_points = vtk.vtkPoints()
-            vtk_points.SetData(pv.convert_array(points[: count + 1].copy()))
-            poly.SetPoints(vtk_points)
-            lines = vtk.vtkCellArray()
-            offsets = np.arange(0, 2 * count + 1, 2, dtype=np.int64)
-            lines.SetData(pv.convert_array(offsets, array_type=vtk.VTK_ID_TYPE),
-                          pv.convert_array(connectivity[: 2 * count].copy(),
-                                           array_type=vtk.VTK_ID_TYPE))
-            poly.SetLines(lines)
-        scalars = pv.convert_array(self._line_distances.copy(), name="distance")
-        self.lines.GetCellData().SetScalars(scalars)
-        self.lines.Modified()
-        self.best_line.Modified()
-        self.lines_actor.SetVisibility(True)
-        self.best_line_actor.SetVisibility(True)
+        """Recompute the 2D end points of every line from the current cameras."""
+        for lines in (self.best_line, self.pick_lines, self.match_lines):
+            lines.project()
 
     def line_end_points(self) -> np.ndarray:
-        """(k, 2) display coordinates where the match lines end (for tests and tools)."""
-        points = self.lines.GetPoints()
-        if points is None or points.GetNumberOfPoints() < 2 or not self.lines_actor.GetVisibility():
-            return np.zeros((0, 2))
-        return pv.convert_array(points.GetData())[1:, :2].copy()
+        """(k, 2) display coordinates where the pick's lines end (for tests and tools)."""
+        return self.pick_lines.end_points()[:, 1]
 
     # ------------------------------------------------------------------ appearance
 
