@@ -36,29 +36,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from wksviewer.core import compute_descriptors, mesh_from_arrays  # noqa: E402
-
-
-def torus(n_vertices: int, bend: float = 0.0):
-    """A torus with a wavy tube, about ``n_vertices`` vertices; ``bend`` deforms it (a pose)."""
-    nu = int(round(np.sqrt(n_vertices * 1.25)))
-    nv = int(round(n_vertices / nu))
-    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
-    v = np.linspace(0, 2 * np.pi, nv, endpoint=False)
-    U, V = np.meshgrid(u, v, indexing="ij")
-    r = 0.35 * (1 + 0.3 * np.cos(3 * U))
-    x = (1 + r * np.cos(V)) * np.cos(U)
-    y = (1 + r * np.cos(V)) * np.sin(U)
-    z = r * np.sin(V) * (1 + 0.5 * np.sin(U)) + bend * x ** 2
-    points = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
-    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
-    a = i * nv + j
-    b = ((i + 1) % nu) * nv + j
-    c = ((i + 1) % nu) * nv + (j + 1) % nv
-    d = i * nv + (j + 1) % nv
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
-                            np.stack([a, c, d], -1).reshape(-1, 3)])
-    return mesh_from_arrays(points, faces, name=f"torus{'-bent' if bend else ''}")
+from wksviewer.core import compute_descriptors  # noqa: E402
+from wksviewer.core.shapes import wavy_torus  # noqa: E402
 
 
 def heartbeat_during(app, start_jobs, poll_done) -> tuple[float, float, int]:
@@ -123,7 +102,7 @@ def main(argv=None) -> int:
     load_before = os.getloadavg()
     print(f"load average before: {load_before[0]:.1f} {load_before[1]:.1f} {load_before[2]:.1f}"
           f" on {os.cpu_count()} cores", flush=True)
-    meshes = [torus(args.vertices), torus(args.vertices, bend=0.4)]
+    meshes = [wavy_torus(args.vertices), wavy_torus(args.vertices, bend=0.4)]
     print(f"meshes: {meshes[0].n_vertices} and {meshes[1].n_vertices} vertices", flush=True)
     app = QApplication.instance() or QApplication([])
     cache = tempfile.mkdtemp(prefix="bench-app-cache-")
@@ -179,7 +158,7 @@ def main(argv=None) -> int:
     # thread (seen here, cause not found), which would spoil the figures above
     stall_thread = None
     if args.thread_baseline_vertices:
-        mesh = torus(args.thread_baseline_vertices)
+        mesh = wavy_torus(args.thread_baseline_vertices)
         job = ThreadJob("thread", lambda p, c: compute_spectrum(mesh, args.eigenpairs,
                                                                 cache=False, progress=p,
                                                                 cancel=c))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, hks, time_grid, wks
-from wksviewer.core.signatures import TimeGrid, wks_filters
-
-from wksviewer.core.shapes import bumpy_ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid, sphere
+from wksviewer.core.signatures import (TimeGrid, heat_filters, hks_filters, log_normal_filters,
+                                      wks_filters)
 
 
 @pytest.fixture(scope="module")
@@ -134,3 +134,35 @@ def test_bad_grid_arguments(spectrum):
         energy_grid(spectrum, margin=-1)
     with pytest.raises(ValueError, match="unknown descriptor"):
         compute_descriptors([spectrum], "xyz")
+
+
+# ---------------------------------------------------------------- the teaching plots' filter curves
+
+@pytest.fixture(scope="module")
+def sphere_spectrum():
+    return compute_spectrum(sphere(3), 40, cache=False)
+
+
+def test_log_normal_filters_are_eq10_before_normalization(sphere_spectrum):
+    grid = energy_grid(sphere_spectrum, n_energies=20)
+    curves = log_normal_filters(sphere_spectrum.evals, grid.energies, grid.sigma)
+    # normalizing each column over the eigenvalues gives the core's C_e-weighted filters
+    np.testing.assert_allclose(curves / curves.sum(axis=0, keepdims=True),
+                               wks_filters(sphere_spectrum.evals, grid), rtol=1e-9, atol=1e-300)
+
+
+def test_log_normal_filter_peaks_at_its_energy():
+    energies = np.array([1.0, 2.5])
+    lambdas = np.exp(np.array([1.0, 2.5, 2.5 + 0.3]))
+    curves = log_normal_filters(lambdas, energies, sigma=0.3)
+    assert curves[0, 0] == pytest.approx(1.0)
+    assert curves[1, 1] == pytest.approx(1.0)
+    assert curves[2, 1] == pytest.approx(np.exp(-0.5))  # one σ away
+
+
+def test_heat_filters_are_the_hks_weights(sphere_spectrum):
+    grid = time_grid(sphere_spectrum, n_times=10)
+    np.testing.assert_allclose(heat_filters(sphere_spectrum.evals, grid.times),
+                               hks_filters(sphere_spectrum.evals, grid))
+    curves = heat_filters(np.array([1.0, 10.0]), np.array([0.1]))
+    np.testing.assert_allclose(curves[:, 0], np.exp([-0.1, -1.0]))

@@ -9,7 +9,8 @@ import trimesh
 from wksviewer.core import Cancelled, compute_spectrum, mesh_from_arrays
 from wksviewer.core.laplacian import build_operators, cotan_laplacian, lumped_mass
 
-from wksviewer.core.shapes import bumpy_ellipsoid, icosphere
+from wksviewer.core.shapes import bumpy_ellipsoid, icosphere, sphere
+from wksviewer.core.spectrum import eigenvalue_cluster, log_eigenvalue_ratio
 
 
 @pytest.fixture(scope="module")
@@ -121,3 +122,29 @@ def test_progress_and_cancel():
 
     with pytest.raises(Cancelled):
         compute_spectrum(mesh, 20, cache=False, solver="eigsh", cancel=cancel)
+
+
+# ---------------------------------------------------------------- eigenvalue clusters, ratios
+
+@pytest.fixture(scope="module")
+def sphere3_spectrum():
+    return compute_spectrum(sphere(3), 40, cache=False)
+
+
+def test_sphere_clusters_have_multiplicity_2l_plus_1(sphere3_spectrum):
+    # non-zero eigenvalues: l = 1 (3 times), l = 2 (5), l = 3 (7), l = 4 (9)
+    assert eigenvalue_cluster(sphere3_spectrum.evals, 0, rtol=0.02) == (0, 3)
+    assert eigenvalue_cluster(sphere3_spectrum.evals, 5, rtol=0.02) == (3, 8)
+    assert eigenvalue_cluster(sphere3_spectrum.evals, 8, rtol=0.02) == (8, 15)
+    with pytest.raises(IndexError):
+        eigenvalue_cluster(sphere3_spectrum.evals, 400)
+
+
+def test_single_eigenvalue_is_its_own_cluster():
+    assert eigenvalue_cluster(np.array([1.0, 2.0, 3.0]), 1) == (1, 2)
+
+
+def test_log_ratio_of_a_scaled_spectrum_is_constant():
+    a = np.array([1.0, 2.0, 5.0, 9.0])
+    np.testing.assert_allclose(log_eigenvalue_ratio(a, 3 * a[:3]), np.log(3.0))
+    assert log_eigenvalue_ratio(a, 3 * a[:3]).shape == (3,)

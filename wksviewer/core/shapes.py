@@ -8,8 +8,8 @@ import trimesh
 
 from .mesh import Mesh, mesh_from_arrays
 
-__all__ = ["icosphere", "sphere", "ellipsoid", "torus", "bumpy_ellipsoid", "bumpy_torus",
-           "bent_tube", "EXAMPLES"]
+__all__ = ["icosphere", "sphere", "ellipsoid", "torus", "wavy_torus", "bumpy_ellipsoid",
+           "bumpy_torus", "bent_tube", "EXAMPLES"]
 
 
 def icosphere(subdivisions: int = 4, radius: float = 1.0, name: str | None = None) -> Mesh:
@@ -41,14 +41,35 @@ def torus(major: float = 1.0, minor: float = 0.4, n_major: int = 80, n_minor: in
     ring = major + minor * np.cos(vv)
     vertices = np.stack([ring * np.cos(uu), ring * np.sin(uu), minor * np.sin(vv)], -1)
     vertices = vertices.reshape(-1, 3)
+    return Mesh(vertices, _torus_faces(n_major, n_minor), name="torus")
+
+
+def _torus_faces(n_major: int, n_minor: int) -> np.ndarray:
+    """Triangles of an n_major × n_minor grid closed in both directions (vertex i·n_minor + j)."""
     i, j = np.meshgrid(np.arange(n_major), np.arange(n_minor), indexing="ij")
     a = i * n_minor + j
     b = ((i + 1) % n_major) * n_minor + j
     c = ((i + 1) % n_major) * n_minor + (j + 1) % n_minor
     d = i * n_minor + (j + 1) % n_minor
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
-                            np.stack([a, c, d], -1).reshape(-1, 3)])
-    return Mesh(vertices, faces, name="torus")
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
+                           np.stack([a, c, d], -1).reshape(-1, 3)])
+
+
+def wavy_torus(n_vertices: int, bend: float = 0.0) -> Mesh:
+    """A torus whose tube swells three times around the ring and leans, about ``n_vertices``
+    vertices; ``bend`` deforms it (another pose with the same vertex order)."""
+    nu = int(round(np.sqrt(n_vertices * 1.25)))
+    nv = int(round(n_vertices / nu))
+    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
+    v = np.linspace(0, 2 * np.pi, nv, endpoint=False)
+    U, V = np.meshgrid(u, v, indexing="ij")
+    r = 0.35 * (1 + 0.3 * np.cos(3 * U))
+    x = (1 + r * np.cos(V)) * np.cos(U)
+    y = (1 + r * np.cos(V)) * np.sin(U)
+    z = r * np.sin(V) * (1 + 0.5 * np.sin(U)) + bend * x ** 2
+    points = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    return mesh_from_arrays(points, _torus_faces(nu, nv),
+                            name=f"torus{'-bent' if bend else ''}")
 
 
 #: Teaching shapes made in code: name -> function returning a Mesh.

@@ -27,7 +27,8 @@ from .spectrum import Spectrum
 
 __all__ = ["EnergyGrid", "TimeGrid", "energy_grid", "time_grid", "wks", "wks_filters",
            "hks", "hks_filters", "N_ENERGIES", "SIGMA_STEPS", "MARGIN", "N_ENERGIES_RANGE",
-           "SIGMA_STEPS_RANGE", "MARGIN_RANGE", "check_grid_parameters"]
+           "SIGMA_STEPS_RANGE", "MARGIN_RANGE", "check_grid_parameters", "log_normal_filters",
+           "heat_filters"]
 
 #: M, the number of energies (or times), and the values it may take.
 N_ENERGIES = 100
@@ -221,3 +222,36 @@ def hks(spectrum: Spectrum, grid: TimeGrid, scaled: bool = False) -> np.ndarray:
     """
     return (spectrum.evecs ** 2) @ hks_filters(spectrum.evals, grid, scaled,
                                                spectrum.n_components)
+
+
+# The unnormalized filter curves the teaching plots draw over λ (paper Sec. 1.3): the WKS's
+# log-normal band-pass filters f_E(λ)² = exp(−(e − log λ)²/2σ²), a row of bumps of one width
+# on a log axis, beside the HKS's low-pass exp(−λt), steps that all keep the lowest eigenvalues.
+
+
+def log_normal_filters(eigenvalues, energies, sigma: float) -> np.ndarray:
+    """``f_E(λ)² = exp(−(e − log λ)²/2σ²)`` for each λ and log-energy e, peak 1 at λ = E.
+
+    This is eq. (10)'s filter before the normalization C_e (which
+    :func:`wks_filters` applies over the eigenvalues of one
+    spectrum), so the curve does not depend on which eigenvalues it is drawn at.
+
+    Parameters
+    ----------
+    eigenvalues : (k,) float, positive (1/area)
+    energies : (M,) float, log energies e
+    sigma : float, in log-energy units
+
+    Returns
+    -------
+    (k, M) float64
+    """
+    log_values = np.log(np.asarray(eigenvalues, np.float64))
+    energies = np.asarray(energies, np.float64)
+    return np.exp(-((energies[None, :] - log_values[:, None]) ** 2) / (2 * sigma ** 2))
+
+
+def heat_filters(eigenvalues, times) -> np.ndarray:
+    """``exp(−λ t)`` for each λ and t: (k, T) float64 (the HKS's weights, unscaled)."""
+    return hks_filters(np.asarray(eigenvalues, np.float64),
+                       TimeGrid(np.asarray(times, np.float64)))

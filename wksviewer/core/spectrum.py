@@ -20,7 +20,8 @@ from .laplacian import build_operators
 from .mesh import Mesh
 from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
 
-__all__ = ["Spectrum", "compute_spectrum", "ZERO_TOLERANCE"]
+__all__ = ["Spectrum", "compute_spectrum", "eigenvalue_cluster", "log_eigenvalue_ratio",
+           "ZERO_TOLERANCE"]
 
 #: Eigenvalues at or below this fraction of the largest computed one count as zero.
 ZERO_TOLERANCE = 1e-8
@@ -149,3 +150,33 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     if folder is not None:
         write_spectrum(path, key, spectrum)
     return spectrum
+
+
+def eigenvalue_cluster(eigenvalues, index: int, rtol: float = 0.01) -> tuple[int, int]:
+    """The run of eigenvalues around ``index`` that lie within ``rtol`` of their neighbour:
+    (first, stop) indices. On a round sphere λ = l(l+1) repeats 2l+1 times and the run has
+    that length; a cluster longer than one means the eigenvectors inside it are only
+    defined up to a rotation of their span."""
+    values = np.asarray(eigenvalues, np.float64)
+    if not 0 <= index < values.shape[0]:
+        raise IndexError(f"eigenvalue index {index} outside 0..{values.shape[0] - 1}")
+    close = np.abs(np.diff(values)) <= rtol * np.abs(values[1:])
+    first = index
+    while first > 0 and close[first - 1]:
+        first -= 1
+    stop = index + 1
+    while stop < values.shape[0] and close[stop - 1]:
+        stop += 1
+    return first, stop
+
+
+def log_eigenvalue_ratio(evals_a, evals_b) -> np.ndarray:
+    """``log(λ_k(B) / λ_k(A))`` for the k both spectra have: (min(k_A, k_B),) float64.
+
+    Paper eq. (8–9): under a near-isometric deformation this scatters around zero with a
+    spread that hardly depends on k, which is why the WKS uses filters of one width σ on a
+    log-energy axis."""
+    a = np.asarray(evals_a, np.float64)
+    b = np.asarray(evals_b, np.float64)
+    k = min(a.shape[0], b.shape[0])
+    return np.log(b[:k] / a[:k])

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from wksviewer.core.teaching import log_normal_filters  # noqa: E402
+from wksviewer.core.signatures import log_normal_filters  # noqa: E402
 from ..conftest import core_descriptors, dock, steer  # noqa: E402
 
 pytestmark = pytest.mark.gui

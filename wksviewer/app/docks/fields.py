@@ -12,7 +12,7 @@ from superqt import QLabeledSlider
 from superqt.utils import qthrottled
 
 from ...core.descriptors import DESCRIPTOR_NAMES
-from ...core.teaching import eigenvalue_cluster
+from ...core.spectrum import eigenvalue_cluster
 from ..scene.field_view import FieldView
 from ..session import SLOT_NAMES
 from ._base import Dock

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from qtpy.QtWidgets import QVBoxLayout
 
-from ...core.teaching import band_samples
+from ..plots.spectrum import band_samples
 from ..plots.spectrum import SpectrumDrawing, draw_spectrum, spectrum_axes
 from ..session import SLOT_NAMES
 from ._base import Dock

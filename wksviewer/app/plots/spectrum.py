@@ -10,9 +10,10 @@ from typing import Optional, Sequence
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
-from ...core.teaching import heat_filters, log_eigenvalue_ratio, log_normal_filters
+from ...core.signatures import heat_filters, log_normal_filters
+from ...core.spectrum import log_eigenvalue_ratio
 
-__all__ = ["SpectrumDrawing", "spectrum_axes", "draw_spectrum", "SLOT_COLORS"]
+__all__ = ["SpectrumDrawing", "spectrum_axes", "draw_spectrum", "band_samples", "SLOT_COLORS"]
 
 SLOT_COLORS = ("#1f5fbf", "#d0402b")
 
@@ -169,3 +170,11 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
     for a in axes:
         a.tick_params(labelsize=7)
     return drawn
+
+
+def band_samples(n_columns: int, band: tuple[int, int] | None, at_most: int = 9) -> np.ndarray:
+    """At most ``at_most`` evenly spread column indices inside ``band`` = (start, stop),
+    both ends included: which filters of the band to draw without drawing a hundred."""
+    start, stop = band if band is not None else (0, n_columns)
+    count = max(1, min(at_most, stop - start))
+    return np.unique(np.round(np.linspace(start, stop - 1, count)).astype(np.int64))
