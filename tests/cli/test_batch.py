@@ -124,7 +124,7 @@ def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
                  "2"] + OPTIONS)
     err = capsys.readouterr().err
     assert code == 1
-    message = f"{bad}: a face uses vertex index 8, but the file has only 3 vertices"
+    message = f"{bad}: line 4: vertex index 9, but the file has 3 vertices (OBJ counts from 1)"
     assert f"wksviewer: error: {message}" in err
     manifest = read_manifest(out / "manifest.csv")
     assert [r.status for r in manifest.values()].count("failed") == 1

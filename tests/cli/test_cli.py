@@ -56,8 +56,8 @@ def test_bad_mesh_is_one_line_exit_2(tmp_path, capsys):
     bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
     assert main(["descriptors", str(bad), "-o", str(tmp_path / "x.npz")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"wksviewer: error: {bad}: a face uses vertex index 8, but the file has only "
-                   "3 vertices (valid indices are 0..2)"]
+    assert err == [f"wksviewer: error: {bad}: line 4: vertex index 9, but the file has 3 "
+                   "vertices (OBJ counts from 1)"]
 
 
 def test_missing_file_exit_2_in_a_real_process(tmp_path):

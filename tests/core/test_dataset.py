@@ -160,7 +160,7 @@ def test_jobs_write_the_descriptors_file_and_fail_as_one_row(tmp_path, meshes, s
     bad = tmp_path / "bad.obj"
     bad.write_text("v 0 0 0\nf 1 2 3\n")
     failed = spectrum_job(str(bad), "bad.obj", settings, str(cache))
-    assert failed.status == "failed" and failed.error.startswith(f"{bad}: a face uses")
+    assert failed.status == "failed" and failed.error.startswith(f"{bad}: line 2: vertex index 3")
     assert "\n" not in failed.error
     # the file changed between the phases: its descriptors are refused, not mixed up
     write_mesh(tmp_path / "m.ply", meshes[1])

@@ -378,7 +378,7 @@ def test_eval_command_rejects_bad_options(tmp_path, capsys):
     assert main(["eval", str(a), str(a), "--refs", "some"]) == 2
     assert "--refs" in capsys.readouterr().err
     assert main(["eval", str(a), str(a), "--margin", "-1"]) == 2
-    assert "--margin must be at least 0" in capsys.readouterr().err
+    assert "--margin must be a number from 0 to 10" in capsys.readouterr().err
     assert main(["eval", str(a), str(a), "--plot", str(tmp_path / "nope" / "x.png")]) == 2
     assert "does not exist" in capsys.readouterr().err
 

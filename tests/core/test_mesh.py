@@ -114,7 +114,7 @@ def test_empty_file(tmp_path):
 def test_unreadable_file(tmp_path):
     path = tmp_path / "garbage.ply"
     path.write_bytes(bytes(range(256)) * 8)
-    with pytest.raises(MeshError, match=f"{path}: cannot be read as a mesh"):
+    with pytest.raises(MeshError, match=f"{path}: does not start with 'ply'"):
         load_mesh(path)
 
 
@@ -164,8 +164,8 @@ def test_no_faces(tmp_path):
 
 def test_face_index_past_vertices(tmp_path):
     path = write(tmp_path / "past.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
-    with pytest.raises(MeshError, match=f"{path}: a face uses vertex index 6, but the file has "
-                                        "only 3 vertices"):
+    with pytest.raises(MeshError, match=f"{path}: line 4: vertex index 7, but the file has 3 "
+                                        "vertices"):
         load_mesh(path)
 
 

@@ -8,8 +8,11 @@ import time
 from pathlib import Path
 from typing import Optional
 
-__all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "load_spectra",
-           "output_path", "write_output"]
+__all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "check_spectrum_options",
+           "check_range", "load_spectra", "output_path", "write_output", "K_RANGE"]
+
+#: --k: the eigenpairs a command may ask for (fewer are computed where a mesh has fewer).
+K_RANGE = (1, 10000)
 
 
 class CommandError(Exception):
@@ -64,6 +67,22 @@ def add_spectrum_arguments(p) -> None:
                    help="do not read or write the spectrum cache")
 
 
+def check_range(option: str, value, low, high, what: str = "a number") -> None:
+    """A :class:`CommandError` that names the option and its allowed range unless
+    low ≤ value ≤ high (NaN and ∞ never are)."""
+    if not low <= value <= high:
+        raise CommandError(f"{option} must be {what} from {low:g} to {high:g}, got {value}")
+
+
+def check_spectrum_options(args) -> None:
+    """Range-check the options of :func:`add_spectrum_arguments` before any work."""
+    from ..core.signatures import N_ENERGIES_RANGE, SIGMA_STEPS_RANGE
+
+    check_range("--k", args.k, *K_RANGE, what="an integer")
+    check_range("--energies", args.energies, *N_ENERGIES_RANGE, what="an integer")
+    check_range("--variance", args.variance, *SIGMA_STEPS_RANGE)
+
+
 def load_spectra(paths, k, laplacian="auto", solver="auto", cache=True, quiet=False):
     """Load meshes and compute their spectra with a progress bar each (shared by commands)."""
     from ..core import compute_spectrum, load_mesh
@@ -73,6 +92,12 @@ def load_spectra(paths, k, laplacian="auto", solver="auto", cache=True, quiet=Fa
         mesh = load_mesh(path)
         for note in mesh.notes:
             print(f"wksviewer: {path}: {note}", file=sys.stderr)
+        used = int(mesh.used_vertices.sum())
+        most = used - mesh.topology.n_components - 1
+        if k > most:
+            print(f"wksviewer: {path}: --k {k}: the mesh has {used} vertices on faces in "
+                  f"{mesh.topology.n_components} component(s), so at most {max(most, 0)} "
+                  "non-zero eigenpairs; computing those", file=sys.stderr)
         bar = TextProgress(f"spectrum {Path(path).name}", stream=_null() if quiet else None)
         try:
             spectrum = compute_spectrum(mesh, k, laplacian=laplacian, solver=solver, cache=cache,
@@ -95,18 +120,24 @@ class _null:
         pass
 
 
-def output_path(path, option: str, inputs=(), others=()) -> Optional[Path]:
+def output_path(path, option: str, inputs=(), others=(), suffix: str = "") -> Optional[Path]:
     """An output the command may write, checked before any work (None stays None).
 
     Refused with a :class:`CommandError` (see :func:`wksviewer.core.files.check_output`): an
     output that is one of ``inputs`` by path, symbolic link or hard link, a folder, a device or
     other non-regular file, a missing or read-only folder, and one that is the same file as
-    another output of the command (``others``).
+    another output of the command (``others``). With ``suffix``, a path that does not end in it
+    gets it added (after the path as given has passed the same checks).
     """
     from ..core.files import OutputError, check_output, same_file
 
     if path is None:
         return None
+    if suffix and not str(path).endswith(suffix):
+        # the path as given must not be a folder or a device either (``-o DIR`` would have
+        # written DIR.npz, ``-o /dev/full`` /dev/full.npz)
+        output_path(path, option, inputs, others)
+        path = Path(str(path) + suffix)
     try:
         path = check_output(path, [p for p in inputs if p is not None], option)
     except OutputError as exc:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import CommandError, add_spectrum_arguments, load_spectra, output_path, write_output
+from ._common import (CommandError, add_spectrum_arguments, check_spectrum_options, load_spectra,
+                      output_path, write_output)
 
 __all__ = ["register", "run"]
 
@@ -42,21 +43,18 @@ def run(args) -> int:
 
     if len(args.meshes) > 2:
         raise CommandError(f"give one or two meshes, not {len(args.meshes)}")
-    if args.k < 1:
-        raise CommandError(f"--k must be at least 1, got {args.k}")
-    if args.energies < 1:
-        raise CommandError(f"--energies must be at least 1, got {args.energies}")
-    if args.variance <= 0:
-        raise CommandError(f"--variance must be positive, got {args.variance}")
-    output = Path(args.output)
-    if not output.name.endswith(".npz"):  # numpy's rule, which this command always followed
-        output = output.with_name(output.name + ".npz")
-    output = output_path(output, "-o", inputs=args.meshes + ([args.grid] if args.grid else []))
+    check_spectrum_options(args)
+    # .npz is added to a name without it: numpy's rule, which this command always followed
+    output = output_path(args.output, "-o", inputs=args.meshes + ([args.grid] if args.grid else []),
+                         suffix=".npz")
     grid = _batch_grid(args) if args.grid else None
     _, spectra = load_spectra(args.meshes, args.k, args.laplacian, args.solver,
                               cache=not args.no_cache)
-    descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance,
-                                      grid=grid)
+    try:
+        descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance,
+                                          grid=grid)
+    except ValueError as exc:  # e.g. spectra that share no eigenvalue range
+        raise CommandError(f"{', '.join(args.meshes)}: {exc}") from None
     arrays = descriptor_arrays(descriptors, spectra)
     shapes = ", ".join(f"{n} {arrays[n].shape}" for n in "AB" if n in arrays)
     write_output(output, lambda path: _save(path, arrays), shapes)

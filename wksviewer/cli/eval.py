@@ -10,8 +10,8 @@
 
 from __future__ import annotations
 
-from ._common import (CommandError, TextProgress, add_spectrum_arguments, load_spectra,
-                      output_path, write_output)
+from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
+                      check_spectrum_options, load_spectra, output_path, write_output)
 
 __all__ = ["register", "run"]
 
@@ -69,6 +69,7 @@ def run(args) -> int:
     from ..core.evaluation import (evaluate_pair, parse_references, plot_evaluation, plot_path,
                                    write_csv)
     from ..core.meshio import load_mesh
+    from ..core.signatures import MARGIN_RANGE
 
     kinds = [k.strip().lower() for k in args.descriptors.split(",") if k.strip()]
     bad = [k for k in kinds if k not in DESCRIPTOR_KINDS]
@@ -80,18 +81,16 @@ def run(args) -> int:
         refs = parse_references(args.refs)
     except ValueError as exc:
         raise CommandError(f"--refs: {exc}") from None
-    for name, value in (("--k", args.k), ("--energies", args.energies)):
-        if value < 1:
-            raise CommandError(f"{name} must be at least 1, got {value}")
-    if args.variance <= 0:
-        raise CommandError(f"--variance must be positive, got {args.variance}")
-    if not args.margin >= 0:
-        raise CommandError(f"--margin must be at least 0, got {args.margin}")
-    if not args.max_percent > 0:
-        raise CommandError(f"--max-percent must be positive, got {args.max_percent}")
+    check_spectrum_options(args)
+    check_range("--margin", args.margin, *MARGIN_RANGE)
+    check_range("--max-percent", args.max_percent, 0.01, 100)
+    check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
+    if refs.count > 10 ** 7:
+        raise CommandError(f"--refs: at most 10000000 reference points, got {refs.count}")
     inputs = [args.mesh_a, args.mesh_b, None if args.gt == "identity" else args.gt]
     plot = None
     if args.plot is not None:
+        output_path(args.plot, "--plot", inputs)  # the name as given: not a folder, not an input
         try:
             plot = plot_path(args.plot)
         except ValueError as exc:

@@ -16,7 +16,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ._common import CommandError, TextProgress, output_path, write_output
+from ._common import CommandError, TextProgress, check_range, output_path, write_output
 
 __all__ = ["register", "run", "kinds_text"]
 
@@ -81,8 +81,7 @@ def run(args) -> int:
         raise CommandError("give the output mesh with -o OUT.ply")
     if args.strength not in (1, 2, 3, 4, 5):
         raise CommandError(f"--strength must be 1, 2, 3, 4 or 5, got {args.strength}")
-    if args.seed < 0:
-        raise CommandError(f"--seed must be non-negative, got {args.seed}")
+    check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
     output = Path(args.output)
     if output.suffix.lower() not in MESH_FORMATS:
         what = output.suffix or "a file without an extension"

@@ -46,7 +46,7 @@ class Correspondence:
         truth = np.asarray(self.source_of_target, np.int64).ravel()
         if truth.size and (truth.min() < -1 or truth.max() >= self.n_source):
             raise CorrespondenceError(f"indices must be −1 or in 0..{self.n_source - 1}, got "
-                                   f"{truth.min()}..{truth.max()}")
+                                      f"{truth.min()}..{truth.max()}")
         object.__setattr__(self, "source_of_target", truth)
         order = np.argsort(truth, kind="stable")
         starts = np.searchsorted(truth[order], np.arange(self.n_source + 1))
@@ -58,7 +58,7 @@ class Correspondence:
         """Vertex i of A ↔ vertex i of B; both meshes must have the same vertex count."""
         if n_a != n_b:
             raise CorrespondenceError(f"the identity map needs equal vertex counts, but A has {n_a} "
-                                   f"and B has {n_b}; give a ground-truth file with --gt")
+                                      f"and B has {n_b}; give a ground-truth file with --gt")
         return cls(np.arange(n_b), n_a)
 
     @classmethod
@@ -142,9 +142,12 @@ def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> 
     label = str(path)
     if not path.exists():
         raise CorrespondenceError(f"{label}: no such file (the ground truth of a perturbed mesh "
-                               "OUT.ply is OUT.gt.txt beside it)")
+                                  "OUT.ply is OUT.gt.txt beside it)")
     if path.is_dir():
         raise CorrespondenceError(f"{label}: is a folder, not a ground-truth file")
+    if not path.is_file():
+        raise CorrespondenceError(f"{label}: is not a regular file (a pipe or a device cannot be "
+                                  "read as a ground truth)")
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
@@ -155,27 +158,30 @@ def read_ground_truth(path, n_vertices: int, n_source: Optional[int] = None) -> 
         if not token:
             continue
         try:
-            values.append(int(token))
+            value = int(token)
+            if not -(2 ** 62) < value < 2 ** 62:
+                raise ValueError
+            values.append(value)
         except ValueError:
             raise CorrespondenceError(f"{label}: line {number}: {token[:40]!r} is not a vertex "
-                                   "index (one integer per line, -1 for none)") from None
+                                      "index (one integer per line, -1 for none)") from None
         numbers.append(number)
     if not values:
         raise CorrespondenceError(f"{label}: the file holds no vertex indices")
     values = np.asarray(values, dtype=np.int64)
     if values.size != n_vertices:
         raise CorrespondenceError(f"{label}: holds {values.size} indices, but the mesh has "
-                               f"{n_vertices} vertices (one line per vertex of B, in B's order, "
+                                  f"{n_vertices} vertices (one line per vertex of B, in B's order, "
                                "holding its vertex on A or -1)")
     low = values < -1
     if low.any():
         first = int(np.flatnonzero(low)[0])
         raise CorrespondenceError(f"{label}: line {numbers[first]}: {values[first]} is not a vertex "
-                               "index (-1 means none; other indices count from 0)")
+                                  "index (-1 means none; other indices count from 0)")
     if n_source is not None:
         high = values >= n_source
         if high.any():
             first = int(np.flatnonzero(high)[0])
             raise CorrespondenceError(f"{label}: line {numbers[first]}: vertex {values[first]}, but "
-                                   f"the source mesh has only {n_source} vertices")
+                                      f"the source mesh has only {n_source} vertices")
     return values

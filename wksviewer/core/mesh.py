@@ -295,6 +295,10 @@ def mesh_from_arrays(vertices, faces, name: str = "mesh", source: str | None = N
                         f"{vertices.shape[0]} vertices (valid indices are 0..{vertices.shape[0] - 1})")
 
     areas = face_areas(vertices, faces)
+    if not np.isfinite(areas).all():
+        big = float(np.abs(vertices).max())
+        raise MeshError(f"{label}: coordinates as large as {big:.3g} make the face areas "
+                        "overflow; scale the mesh down")
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     scale = float(np.median(areas[~repeated])) if (~repeated).any() else 0.0
     degenerate = repeated | (areas <= 1e-12 * scale)

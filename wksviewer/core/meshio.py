@@ -9,6 +9,7 @@ merges, drops or reorders vertices (STL, which has no shared vertices, is the ex
 from __future__ import annotations
 
 import os
+import stat
 import warnings
 from pathlib import Path
 
@@ -22,8 +23,6 @@ __all__ = ["load_mesh", "write_mesh", "MESH_FORMATS", "READ_FORMATS"]
 #: The suffixes of the mesh files :func:`load_mesh` is meant for (what folders are searched for).
 READ_FORMATS = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 
-# Formats read by our own parser (keeps every vertex, in file order).
-_OWN_PARSERS = {".obj"}
 # Formats that store no shared vertices: vertex order is meaningless, identical ones are merged.
 _SOUP_FORMATS = {".stl"}
 
@@ -31,15 +30,18 @@ _SOUP_FORMATS = {".stl"}
 def load_mesh(path, name: str | None = None) -> Mesh:
     """Read a triangle mesh from a file, keeping the file's vertex order.
 
-    OBJ is read by our own parser (trimesh's reorders vertices that carry texture
-    coordinates and drops unused ones); PLY, OFF, STL, GLB and the rest through trimesh with
-    ``process=False``. STL stores each triangle with its own corners, so identical corners are
-    merged there (the format has no vertex order to keep).
+    OBJ and OFF are read by our own parsers (trimesh's OBJ reader reorders vertices that carry
+    texture coordinates and drops unused ones); PLY, STL, GLB/GLTF and the rest through trimesh
+    with ``process=False``, after a check of the PLY header against the file's size. A scene's
+    node transforms are applied. STL stores each triangle with its own corners, so identical
+    corners are merged there (the format has no vertex order to keep).
 
     Raises
     ------
     MeshError
-        Missing, empty or unreadable file; not a surface; bad coordinates or indices.
+        Missing, empty, unreadable or not a regular file; a file that is not what its
+        extension says or holds less than its header declares; not a surface; bad coordinates
+        or indices. The message is one line that starts with the path.
     """
     path = Path(path)
     label = str(path)
@@ -49,57 +51,269 @@ def load_mesh(path, name: str | None = None) -> Mesh:
     if path.is_dir():
         raise MeshError(f"{label}: is a folder, not a mesh file")
     try:
-        size = path.stat().st_size
+        info = path.stat()
     except OSError as exc:
         raise MeshError(f"{label}: cannot be read ({exc.strerror})") from None
-    if size == 0:
+    if not stat.S_ISREG(info.st_mode):
+        raise MeshError(f"{label}: is not a regular file (a pipe or a device cannot be read as a "
+                        "mesh)")
+    if info.st_size == 0:
         raise MeshError(f"{label}: the file is empty")
     if not os.access(path, os.R_OK):
         raise MeshError(f"{label}: cannot be read (permission denied)")
 
     suffix = path.suffix.lower()
-    if suffix in _OWN_PARSERS:
-        vertices, faces = _read_obj(path, label)
-        return mesh_from_arrays(vertices, faces, name=name, source=label)
+    try:
+        if suffix == ".obj":
+            vertices, faces = _read_obj(path, label)
+            return mesh_from_arrays(vertices, faces, name=name, source=label)
+        if suffix == ".off":
+            vertices, faces = _read_off(path, label)
+            return mesh_from_arrays(vertices, faces, name=name, source=label)
+        if suffix == ".ply":
+            _check_ply(path, label, info.st_size)
+    except OSError as exc:
+        raise MeshError(f"{label}: cannot be read ({exc.strerror or exc})") from None
     return _load_with_trimesh(path, label, name, suffix)
 
 
+def _lines(path: Path):
+    """(line number, tokens) of a text mesh file: comments after ``#`` and blank lines dropped,
+    a line ending in a backslash continued on the next."""
+    with open(path, "r", encoding="utf-8", errors="replace") as handle:
+        pending, first = "", 0
+        for number, line in enumerate(handle, 1):
+            line = line.split("#", 1)[0].rstrip()
+            if line.endswith("\\"):
+                pending += line[:-1] + " "
+                first = first or number
+                continue
+            text, where = pending + line, first or number
+            pending, first = "", 0
+            tokens = text.split()
+            if tokens:
+                yield where, tokens
+        if pending.split():
+            yield first, pending.split()
+
+
+def _number_error(label, number, token):
+    return MeshError(f"{label}: line {number}: {token[:40]!r} is not a number")
+
+
 def _read_obj(path: Path, label: str):
-    vertices = []
-    polygons = []
-    try:
-        with open(path, "r", encoding="utf-8", errors="replace") as handle:
-            for number, line in enumerate(handle, 1):
-                if line.startswith("v "):
-                    parts = line.split()
-                    if len(parts) < 4:
-                        raise MeshError(f"{label}: line {number}: a vertex needs three coordinates")
-                    vertices.append(parts[1:4])
-                elif line.startswith("f "):
-                    corners = []
-                    for token in line.split()[1:]:
-                        index = token.split("/", 1)[0]
-                        try:
-                            k = int(index)
-                        except ValueError:
-                            raise MeshError(f"{label}: line {number}: {token!r} is not a vertex "
-                                            "index") from None
-                        # OBJ counts from 1; negative indices count back from the latest vertex.
-                        corners.append(k - 1 if k > 0 else len(vertices) + k)
-                    polygons.append(corners)
-    except OSError as exc:
-        raise MeshError(f"{label}: cannot be read ({exc.strerror or exc})") from None
+    """Vertices and polygons of an OBJ file, as other readers accept it: any whitespace, ``v``
+    with 3 to 7 numbers (w, colours), ``f v``, ``f v/vt``, ``f v//vn``, ``f v/vt/vn``, negative
+    indices relative to the latest vertex, line continuations, ``#`` comments."""
+    vertices, polygons, face_lines = [], [], []
+    for number, tokens in _lines(path):
+        keyword = tokens[0]
+        if keyword == "v":
+            if len(tokens) < 4:
+                raise MeshError(f"{label}: line {number}: a vertex needs three coordinates, got "
+                                f"{len(tokens) - 1}")
+            try:
+                vertices.append([float(t) for t in tokens[1:4]])
+                [float(t) for t in tokens[4:8]]  # w or a colour: numbers, unused
+            except ValueError:
+                bad = next(t for t in tokens[1:8] if not _is_number(t))
+                raise _number_error(label, number, bad) from None
+        elif keyword == "f":
+            if len(tokens) < 4:
+                raise MeshError(f"{label}: line {number}: a face needs three corners, got "
+                                f"{len(tokens) - 1}")
+            corners = []
+            for token in tokens[1:]:
+                try:
+                    k = int(token.split("/", 1)[0])
+                except ValueError:
+                    raise MeshError(f"{label}: line {number}: {token[:40]!r} is not a vertex "
+                                    "index") from None
+                if k == 0:
+                    raise MeshError(f"{label}: line {number}: vertex index 0 (OBJ counts from 1)")
+                if k < 0:  # relative: -1 is the latest vertex
+                    if -k > len(vertices):
+                        raise MeshError(f"{label}: line {number}: relative vertex index {k}, but "
+                                        f"only {len(vertices)} vertices come before it")
+                    corners.append(len(vertices) + k)
+                else:
+                    corners.append(k - 1)
+            polygons.append(corners)
+            face_lines.append(number)
     if not vertices:
         raise MeshError(f"{label}: no vertices found (is this an OBJ file?)")
-    try:
-        vertices = np.array(vertices, dtype=np.float64)
-    except ValueError:
-        raise MeshError(f"{label}: some vertex coordinates are not numbers") from None
+    n = len(vertices)
+    for corners, number in zip(polygons, face_lines):
+        if max(corners) >= n:
+            raise MeshError(f"{label}: line {number}: vertex index {max(corners) + 1}, but the "
+                            f"file has {n} vertices (OBJ counts from 1)")
+    vertices = np.array(vertices, dtype=np.float64)
     if polygons and all(len(p) == 3 for p in polygons):
         faces = np.array(polygons, dtype=np.int64)
     else:
         faces = polygons
     return vertices, faces
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_off(path: Path, label: str):
+    """Vertices and polygons of an OFF file (``OFF``, ``COFF``, ``NOFF``… header, counts on the
+    header line or the next, colours after the coordinates ignored); a file with fewer
+    vertices or faces than its counts is refused."""
+    lines = _lines(path)
+    try:
+        number, tokens = next(lines)
+    except StopIteration:
+        raise MeshError(f"{label}: holds no OFF header") from None
+    if not tokens[0].upper().endswith("OFF"):
+        raise MeshError(f"{label}: does not start with OFF (is this an OFF file?)")
+    counts = tokens[1:]
+    if not counts:
+        try:
+            number, counts = next(lines)
+        except StopIteration:
+            raise MeshError(f"{label}: the header has no vertex and face counts") from None
+    try:
+        n_vertices, n_faces = int(counts[0]), int(counts[1])
+    except (ValueError, IndexError):
+        raise MeshError(f"{label}: line {number}: expected the counts 'vertices faces edges', "
+                        f"got {' '.join(counts)[:40]!r}") from None
+    if n_vertices < 0 or n_faces < 0:
+        raise MeshError(f"{label}: line {number}: negative counts {n_vertices} {n_faces}")
+    vertices, polygons = [], []
+    for number, tokens in lines:
+        if len(vertices) < n_vertices:
+            if len(tokens) < 3:
+                raise MeshError(f"{label}: line {number}: a vertex needs three coordinates")
+            try:
+                vertices.append([float(t) for t in tokens[:3]])
+            except ValueError:
+                bad = next(t for t in tokens[:3] if not _is_number(t))
+                raise _number_error(label, number, bad) from None
+        elif len(polygons) < n_faces:
+            try:
+                k = int(tokens[0])
+                corners = [int(t) for t in tokens[1:1 + k]]
+            except ValueError:
+                raise MeshError(f"{label}: line {number}: {' '.join(tokens)[:40]!r} is not a "
+                                "face (a count, then that many vertex indices)") from None
+            if k < 3 or len(corners) < k:
+                raise MeshError(f"{label}: line {number}: a face of {k} corners lists "
+                                f"{len(corners)}")
+            bad = [c for c in corners if not 0 <= c < n_vertices]
+            if bad:
+                raise MeshError(f"{label}: line {number}: vertex index {bad[0]}, but the file "
+                                f"has {n_vertices} vertices (OFF counts from 0)")
+            polygons.append(corners)
+        else:
+            break
+    if len(vertices) < n_vertices or len(polygons) < n_faces:
+        raise MeshError(f"{label}: the header declares {n_vertices} vertices and {n_faces} "
+                        f"faces, but the file holds {len(vertices)} and {len(polygons)} "
+                        "(truncated?)")
+    vertices = np.array(vertices, dtype=np.float64).reshape(-1, 3)
+    if polygons and all(len(p) == 3 for p in polygons):
+        return vertices, np.array(polygons, dtype=np.int64)
+    return vertices, polygons
+
+
+#: Bytes of each PLY scalar type.
+_PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2,
+              "int16": 2, "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4,
+              "float": 4, "float32": 4, "double": 8, "float64": 8}
+
+
+def _check_ply(path: Path, label: str, size: int) -> None:
+    """Read the PLY header (at most 64 KiB) and refuse, before trimesh reads the whole file, one
+    that is no PLY file or holds less than its header declares: a binary file smaller than the
+    smallest size its element counts imply, an ASCII file with fewer element lines."""
+    with open(path, "rb") as handle:
+        head = handle.read(65536)
+    if not head.startswith(b"ply"):
+        raise MeshError(f"{label}: does not start with 'ply' (is this a PLY file?)")
+    end = head.find(b"end_header")
+    if end < 0:
+        raise MeshError(f"{label}: no end_header in the first 64 KiB (not a PLY header)")
+    body_start = head.index(b"\n", end) + 1 if b"\n" in head[end:] else len(head)
+    try:
+        header = head[:end].decode("ascii")
+    except UnicodeDecodeError:
+        raise MeshError(f"{label}: the PLY header is not ASCII text") from None
+    fmt, elements = None, []
+    for line in header.splitlines()[1:]:
+        words = line.split()
+        if not words or words[0] in ("comment", "obj_info"):
+            continue
+        try:
+            if words[0] == "format":
+                fmt = words[1]
+            elif words[0] == "element":
+                elements.append([words[1], int(words[2]), 0, False])
+            elif words[0] == "property" and elements:
+                if words[1] == "list":
+                    elements[-1][2] += _PLY_SIZES[words[2]]  # at least the count of each list
+                    elements[-1][3] = True
+                else:
+                    elements[-1][2] += _PLY_SIZES[words[1]]
+        except (IndexError, ValueError, KeyError):
+            raise MeshError(f"{label}: bad PLY header line {line.strip()[:60]!r}") from None
+    if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+        raise MeshError(f"{label}: unknown PLY format {fmt!r}")
+    if any(count < 0 for _, count, _, _ in elements):
+        raise MeshError(f"{label}: the PLY header declares a negative element count")
+    described = ", ".join(f"{count} {kind}" for kind, count, _, _ in elements)
+    if fmt == "ascii":
+        with open(path, "rb") as handle:
+            handle.seek(body_start)
+            lines = sum(1 for line in handle if line.strip())
+        needed = sum(count for _, count, _, _ in elements)
+        if lines < needed:
+            raise MeshError(f"{label}: the header declares {described} ({needed} lines), but "
+                            f"the file holds {lines} (truncated?)")
+        return
+    needed = body_start + sum(count * record for _, count, record, _ in elements)
+    if size < needed:
+        raise MeshError(f"{label}: the header declares {described}, which need at least "
+                        f"{needed:,} bytes, but the file has {size:,} (truncated?)")
+
+
+def _scene_geometry(scene, label: str):
+    """Vertices and faces of every triangle mesh of a scene, each moved by its node's
+    transform, in the order of the scene graph's nodes; and what was done, for the notes."""
+    import trimesh
+
+    parts, notes = [], []
+    moved = 0
+    for node in scene.graph.nodes_geometry:
+        transform, geometry_name = scene.graph[node]
+        geometry = scene.geometry.get(geometry_name)
+        if not isinstance(geometry, trimesh.Trimesh):
+            continue
+        vertices = np.asarray(geometry.vertices, np.float64)
+        transform = np.asarray(transform, np.float64)
+        if not np.array_equal(transform, np.eye(4)):
+            vertices = vertices @ transform[:3, :3].T + transform[:3, 3]
+            moved += 1
+        parts.append((vertices, np.asarray(geometry.faces)))
+    if not parts:
+        kinds = sorted({type(g).__name__ for g in scene.geometry.values()})
+        what = ", ".join(kinds) if kinds else "nothing"
+        raise MeshError(f"{label}: the scene holds no triangle mesh (found {what})")
+    if len(parts) > 1:
+        notes.append(f"joined the scene's {len(parts)} meshes into one")
+    if moved:
+        notes.append(f"applied the scene's transforms to {moved} of its meshes")
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
+    vertices = np.concatenate([v for v, _ in parts])
+    faces = np.concatenate([f + o for (_, f), o in zip(parts, offsets)])
+    return vertices, faces, notes
 
 
 def _load_with_trimesh(path: Path, label: str, name: str, suffix: str) -> Mesh:
@@ -117,16 +331,7 @@ def _load_with_trimesh(path: Path, label: str, name: str, suffix: str) -> Mesh:
 
     notes = []
     if isinstance(loaded, trimesh.Scene):
-        geometries = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
-        if not geometries:
-            kinds = sorted({type(g).__name__ for g in loaded.geometry.values()})
-            what = ", ".join(kinds) if kinds else "nothing"
-            raise MeshError(f"{label}: the scene holds no triangle mesh (found {what})")
-        if len(geometries) > 1:
-            notes.append(f"joined the scene's {len(geometries)} meshes into one")
-        vertices = np.concatenate([g.vertices for g in geometries])
-        offsets = np.cumsum([0] + [len(g.vertices) for g in geometries[:-1]])
-        faces = np.concatenate([g.faces + o for g, o in zip(geometries, offsets)])
+        vertices, faces, notes = _scene_geometry(loaded, label)
     elif isinstance(loaded, trimesh.Trimesh):
         vertices, faces = np.asarray(loaded.vertices), np.asarray(loaded.faces)
     elif isinstance(loaded, trimesh.PointCloud):

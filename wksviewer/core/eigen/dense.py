@@ -10,7 +10,11 @@ import scipy.sparse as sp
 
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
 
-__all__ = ["dense_lowest"]
+__all__ = ["dense_lowest", "DENSE_MAX"]
+
+#: The most unknowns the dense solver takes: 8000 need about 1.4 GiB (the matrix, its copy in
+#: LAPACK and the eigenvectors, n² doubles each).
+DENSE_MAX = 8000
 
 
 def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
@@ -23,6 +27,11 @@ def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     """
     from threadpoolctl import threadpool_limits
 
+    n = stiffness.shape[0]
+    if n > DENSE_MAX:
+        raise ValueError(f"the dense solver would need about {3 * 8 * n * n / 2 ** 30:.1f} GiB for "
+                         f"{n} vertices (three n × n matrices of doubles); it takes at most "
+                         f"{DENSE_MAX}: use the fast or the eigsh solver")
     progress = progress or no_progress
     check_cancel(cancel)
     progress(0.0, "dense eigensolver")

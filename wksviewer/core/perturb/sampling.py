@@ -10,7 +10,7 @@ import numpy as np
 
 from ..mesh import Mesh
 from ..progress import CancelFn, ProgressFn, check_cancel
-from .base import Perturbation, check_arguments, result_name, submesh
+from .base import Perturbation, PerturbError, check_arguments, result_name, submesh
 
 __all__ = ["sampling"]
 
@@ -28,6 +28,9 @@ def sampling(mesh: Mesh, strength: int = 3, seed: int = 0, *,
     part). The decimation is deterministic; the seed is not used.
     """
     level = check_arguments(mesh, strength, seed)
+    if mesh.n_faces < 8:
+        raise PerturbError(f"{mesh.name}: has {mesh.n_faces} faces; decimation needs at least 8 "
+                           "(it keeps at least 4)")
     check_cancel(cancel)
     import fast_simplification
 
