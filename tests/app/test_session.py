@@ -194,7 +194,7 @@ def test_swap_keeps_the_true_correspondent(session):
         session.set_pick(1 - slot, vertex)  # the same vertex of the same mesh, in its new slot
         assert session.true_correspondent() == true, (slot, vertex)
     # the maps read from the meshes' new places: B (the old A) → A (the old B)
-    assert session.target_of_source() is session.correspondence
+    assert session.target_of_source() is session.correspondence.source_of_target
     inverse = session.source_of_target()
     has = inverse >= 0
     assert np.array_equal(np.flatnonzero(has), np.unique(mapping[mapping >= 0]))

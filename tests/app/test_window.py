@@ -160,13 +160,13 @@ def test_cancel_a_running_spectrum(make_window, meshes, qtbot, monkeypatch):
     job = next(j for j in window.jobs if j.kind is JobKind.SPECTRUM)
     qtbot.waitUntil(lambda: job.process is not None, timeout=30000)
     assert job.in_subprocess
-    assert window.cancel_button.isVisible() and window.progress_bar.isVisible()
-    qtbot.mouseClick(window.cancel_button, Qt.LeftButton)
+    assert window.job_bar.cancel_button.isVisible() and window.job_bar.progress_bar.isVisible()
+    qtbot.mouseClick(window.job_bar.cancel_button, Qt.LeftButton)
     qtbot.waitUntil(lambda: not job.running, timeout=20000)
     assert job.outcome == "cancelled"
     assert not job.process.is_alive()
     assert window.session.slots[0].mesh is not None and window.session.slots[0].spectrum is None
-    assert not window.cancel_button.isVisible()
+    assert not window.job_bar.cancel_button.isVisible()
     assert "no spectrum" in window.titles[0].text()
 
 
@@ -207,7 +207,7 @@ def test_swap_reload_recent_and_cameras(two, qtbot, meshes):
     window.swap_action.trigger()
     assert "bent.ply" in window.titles[0].text() and "ellipsoid.obj" in window.titles[1].text()
     assert window.session.pick.slot == 1 and window.session.matches.target == 0
-    recent = window._recent()
+    recent = window.recent.paths()
     assert str(meshes["a"].resolve()) in recent and str(meshes["b"].resolve()) in recent
 
     window.activateWindow()  # shortcuts go to the active window
@@ -404,7 +404,7 @@ def test_eigenpairs_fewer_truncate_more_recompute(two, qtbot):
     assert all(slot.spectrum.k == 60 for slot in window.session.slots)
     assert window.session.counts["spectra"] == spectra
     steer(window).eigenpairs_box.setValue(320)  # more than were computed: new spectra, in the background
-    assert window.jobs and window.cancel_button.isVisible()
+    assert window.jobs and window.job_bar.cancel_button.isVisible()
     qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
     assert all(slot.spectrum.k == 320 for slot in window.session.slots)
     assert window.session.counts["spectra"] == spectra + 2

@@ -1,8 +1,11 @@
-"""The session model: two mesh slots, the parameters, the pick — plain Python, no Qt.
+"""The session model — plain Python, no Qt, and the only place the viewer's state changes: the
+two mesh slots (mesh, where it came from, spectrum, descriptors), the parameters, the pick and
+its distances and best matches, the ground truth (a core Correspondence), the perturbed pair
+the Perturb dock made, the Match dock's result, and the energy the Fields dock shows.
 
-Widgets and the scene subscribe to :class:`Event` attributes of a :class:`Session` (the napari
-way: the model knows nothing of its views). Data flows one way and every change re-enters the
-chain at the latest step it invalidates::
+The window, the scene and the docks subscribe to :class:`~.events.Event` attributes of a
+:class:`Session` (the napari way: the model knows nothing of its views). Data flows one way and
+every change re-enters the chain at the latest step it invalidates::
 
     mesh ─► spectrum ─► descriptors (shared grid, σ, kind) ─► distances from the pick ─► view
             (background job)   set_parameters(variance=…)      set_parameters(band=…, n_matches=…)
@@ -20,7 +23,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -29,9 +32,10 @@ from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from ..core.correspondence import Correspondence, CorrespondenceError
 from ..core.distance import rank_of
 from ..core.perturb import Perturbation
+from .events import Event
 from .sources import FileSource, MeshSource
 
-__all__ = ["Event", "Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "Session",
+__all__ = ["Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "Session",
            "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
 
 log = logging.getLogger(__name__)
@@ -39,37 +43,6 @@ log = logging.getLogger(__name__)
 SLOT_NAMES = ("A", "B")
 #: Colormaps offered for distances; all run blue (near) to red (far) but viridis/plasma.
 COLORMAPS = ("turbo", "jet", "coolwarm", "viridis", "plasma")
-
-
-class Event:
-    """A list of callbacks. ``connect(fn)``, ``disconnect(fn)``, ``emit(*args)``.
-
-    A callback that raises is logged and does not stop the others: one broken panel must not
-    take the session down.
-    """
-
-    def __init__(self, name: str):
-        self.name = name
-        self._callbacks: list[Callable] = []
-
-    def connect(self, callback: Callable) -> Callable:
-        if callback not in self._callbacks:
-            self._callbacks.append(callback)
-        return callback
-
-    def disconnect(self, callback: Callable) -> None:
-        if callback in self._callbacks:
-            self._callbacks.remove(callback)
-
-    def emit(self, *args) -> None:
-        for callback in list(self._callbacks):
-            try:
-                callback(*args)
-            except Exception:  # noqa: BLE001 - see the class docstring
-                log.exception("a subscriber of %s failed", self.name)
-
-    def __len__(self) -> int:
-        return len(self._callbacks)
 
 
 @dataclass(frozen=True)
@@ -254,11 +227,11 @@ class Session:
         self._columns: dict[int, int] = {}
         self.distances: list[Optional[np.ndarray]] = [None, None]
         self.matches: Optional[Matches] = None
-        #: (n,) int64 ground truth, or None: for each vertex of the mesh in
-        #: :attr:`correspondence_slot` the vertex of the other mesh it corresponds to, −1 for
-        #: none. As loaded it is the file's map B → A (slot 1); :meth:`swap` moves the meshes
-        #: and flips this slot instead of inverting the map, which would lose many-to-one maps.
-        self.correspondence: Optional[np.ndarray] = None
+        #: The ground truth (the core's Correspondence) or None. Its targets are the vertices of
+        #: the mesh in :attr:`correspondence_slot` (B as loaded, 1), its sources those of the
+        #: other; :meth:`swap` moves the meshes and flips the slot instead of inverting the map,
+        #: which would lose many-to-one maps.
+        self.correspondence: Optional[Correspondence] = None
         self.correspondence_slot: int = 1
         self.correspondence_path: Optional[str] = None
         #: The descriptor column the Fields dock shows (the energy the Signature dock marks),
@@ -369,7 +342,7 @@ class Session:
         self.perturbation_changed.emit()
         # B's map to A is the session's ground truth: the green marker and the Pick dock show
         # the true correspondent, none where a vertex has none (a hole, say)
-        self.set_correspondence(result.ground_truth)
+        self.set_correspondence(self.perturbation.truth)
 
     def perturbation_slots(self) -> Optional[tuple[int, int]]:
         """(slot of the original, slot of the copy) when both of :attr:`perturbation` are in
@@ -454,15 +427,15 @@ class Session:
 
     # ------------------------------------------------------------------ correspondence
 
-    def set_correspondence(self, mapping: Optional[np.ndarray], path: Optional[str] = None):
+    def set_correspondence(self, mapping, path: Optional[str] = None):
         """Set the ground truth B → A, or clear it with None.
 
         Parameters
         ----------
-        mapping : (n_B,) int, or None
+        mapping : Correspondence, (n_B,) int, or None
             For each vertex of B (slot 1) the vertex of A it corresponds to, −1 for none (as
-            :meth:`~wksviewer.core.correspondence.Correspondence.read` gives it, or the ``ground_truth`` of a
-            :class:`~wksviewer.core.perturb.Perturbation`).
+            :meth:`Correspondence.read <wksviewer.core.correspondence.Correspondence.read>`
+            gives it, or the ``ground_truth`` of a :class:`~wksviewer.core.perturb.Perturbation`).
         path : str, optional
             The file it came from (None for a map made in the session).
 
@@ -472,19 +445,22 @@ class Session:
             A map that does not fit the meshes in the slots.
         """
         if mapping is not None:
+            if isinstance(mapping, Correspondence):
+                mapping = mapping.source_of_target
             mapping = np.asarray(mapping)
             n_a, n_b = (s.mesh.n_vertices if s.mesh is not None else None for s in self.slots)
             if mapping.ndim != 1 or not np.issubdtype(mapping.dtype, np.integer):
                 raise CorrespondenceError(f"a ground truth is a (n_B,) integer map, got "
-                                       f"{mapping.dtype} {mapping.shape}")
+                                          f"{mapping.dtype} {mapping.shape}")
             if n_b is not None and mapping.shape[0] != n_b:
-                raise CorrespondenceError(f"the ground truth has {mapping.shape[0]} entries, but B "
-                                       f"has {n_b} vertices")
-            top = n_a if n_a is not None else np.iinfo(np.int64).max
+                raise CorrespondenceError(f"the ground truth has {mapping.shape[0]} entries, "
+                                          f"but B has {n_b} vertices")
+            top = n_a if n_a is not None else int(mapping.max(initial=-1)) + 1
             if mapping.size and (mapping.min() < -1 or mapping.max() >= top):
-                raise CorrespondenceError(f"the ground truth holds {mapping.min()}..{mapping.max()}, "
-                                       f"but a vertex of A is -1 (none) or 0..{top - 1}")
-            mapping = mapping.astype(np.int64)
+                raise CorrespondenceError(f"the ground truth holds {mapping.min()}.."
+                                          f"{mapping.max()}, but a vertex of A is -1 (none) or "
+                                          f"0..{top - 1}")
+            mapping = Correspondence(mapping, top)
         self.correspondence = mapping
         self.correspondence_slot = 1
         self.correspondence_path = path if mapping is not None else None
@@ -504,14 +480,10 @@ class Session:
         return self._map_from(0)
 
     def _map_from(self, slot: int) -> Optional[np.ndarray]:
-        if self.correspondence is None:
+        c = self.correspondence
+        if c is None:
             return None
-        if slot == self.correspondence_slot:
-            return self.correspondence
-        mesh = self.slots[slot].mesh
-        if mesh is None:
-            return None
-        return Correspondence(self.correspondence, mesh.n_vertices).target_of_source()
+        return c.source_of_target if slot == self.correspondence_slot else c.target_of_source()
 
     def vertex_order_applies(self) -> bool:
         """Both meshes are there and have the same vertex count."""
@@ -530,11 +502,12 @@ class Session:
         if self.pick is None or self.slots[1 - self.pick.slot].mesh is None:
             return None
         vertex = self.pick.vertex
-        if self.correspondence is not None:
+        c = self.correspondence
+        if c is not None:
             if self.pick.slot == self.correspondence_slot:
-                true = int(self.correspondence[vertex])
+                true = int(c.source_of_target[vertex])
                 return true if true >= 0 else None
-            hits = np.flatnonzero(self.correspondence == vertex)
+            hits = c.targets(vertex)  # increasing index
             if hits.size == 0:
                 return None
             d = self.distances[1 - self.pick.slot]

@@ -16,55 +16,28 @@ import numpy as np
 from qtpy.QtCore import QPoint, QSettings, Qt, QTimer
 from qtpy.QtGui import QAction, QImage, QKeySequence, QPainter, QPixmap
 from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMainWindow, QMenu,
-                            QMessageBox, QProgressBar, QPushButton, QVBoxLayout, QWidget)
-from pyvistaqt import QtInteractor
+                            QMessageBox, QVBoxLayout, QWidget)
 
 from .docks import DOCKS
 from .examples import install_examples_menu
-from .scene.viewer import Scene
+from .job_bar import WARNING_MS, JobBar
+from .recent import RecentFiles
+from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
 from .workers import Job, JobKind, ThreadJob, spectrum_job
 
-__all__ = ["MainWindow", "MESH_FILTER", "RECENT_LIMIT"]
+__all__ = ["MainWindow", "MESH_FILTER"]
 
 log = logging.getLogger(__name__)
 
 MESH_FILTER = "Meshes (*.obj *.ply *.off *.stl *.glb *.gltf);;All files (*)"
-RECENT_LIMIT = 8
 #: Where a dock's ``area`` puts it.
 _AREAS = {"left": Qt.LeftDockWidgetArea, "right": Qt.RightDockWidgetArea,
           "bottom": Qt.BottomDockWidgetArea, "top": Qt.TopDockWidgetArea}
-#: How long a job's warning stays in the status bar (ms).
-WARNING_MS = 15000
 #: The height the bottom row of docks gets.
 BOTTOM_DOCK_HEIGHT = 340
-
-
-class Viewports(QtInteractor):
-    """The render widget; files dropped on its left half go to A, on its right half to B."""
-
-    def __init__(self, parent=None, on_drop=None):
-        super().__init__(parent, shape=(1, 2), border=False, auto_update=False,
-                         multi_samples=4)
-        self.on_drop = on_drop
-        self.setAcceptDrops(True)
-
-    def dragEnterEvent(self, event):  # noqa: N802 - Qt's name
-        if event.mimeData().hasUrls():
-            event.acceptProposedAction()
-
-    def dragMoveEvent(self, event):  # noqa: N802
-        if event.mimeData().hasUrls():
-            event.acceptProposedAction()
-
-    def dropEvent(self, event):  # noqa: N802
-        paths = [u.toLocalFile() for u in event.mimeData().urls() if u.isLocalFile()]
-        if paths and self.on_drop is not None:
-            x = event.position().x() if hasattr(event, "position") else event.pos().x()
-            self.on_drop(paths, 0 if x < self.width() / 2 else 1)
-            event.acceptProposedAction()
 
 
 class MainWindow(QMainWindow):
@@ -96,7 +69,7 @@ class MainWindow(QMainWindow):
         self.setAcceptDrops(True)
         self.session = session or Session()
         self.settings = settings or QSettings("wksviewer", "wksviewer")
-        self.jobs: list[Job] = []
+        self.recent = RecentFiles(self.settings)
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
         self._render_timer = QTimer(self, singleShot=True, interval=0)
@@ -131,23 +104,13 @@ class MainWindow(QMainWindow):
             label.setAlignment(Qt.AlignCenter)
             titles.addWidget(label, 1)
         layout.addLayout(titles)
-        self.viewports = Viewports(central, on_drop=self._on_drop)
+        self.viewports = Viewports(central, on_drop=self._on_drop, multi_samples=4)
         layout.addWidget(self.viewports, 1)
         self.setCentralWidget(central)
 
     def _build_status_bar(self) -> None:
-        bar = self.statusBar()
-        self.progress_bar = QProgressBar(self)
-        self.progress_bar.setRange(0, 1000)
-        self.progress_bar.setFixedWidth(220)
-        self.progress_bar.setTextVisible(True)
-        self.progress_label = QLabel(self)
-        self.cancel_button = QPushButton("Cancel", self)
-        self.cancel_button.setToolTip("Stop the running computations (Esc stops nothing else)")
-        self.cancel_button.clicked.connect(self.cancel_jobs)
-        for widget in (self.progress_label, self.progress_bar, self.cancel_button):
-            bar.addPermanentWidget(widget)
-            widget.setVisible(False)
+        self.job_bar = JobBar(self.statusBar(),
+                              on_warning=lambda text: self.show_message(text, WARNING_MS))
 
     def _action(self, text, slot, shortcut=None, checkable=False, tip=None) -> QAction:
         action = QAction(text, self)
@@ -194,7 +157,8 @@ class MainWindow(QMainWindow):
         for action in self.open_actions:
             file_menu.addAction(action)
         self.recent_menu = file_menu.addMenu("Open &Recent")
-        self.recent_menu.aboutToShow.connect(self._fill_recent_menu)
+        self.recent_menu.aboutToShow.connect(
+            lambda: self.recent.fill(self.recent_menu, self.open_file))
         file_menu.addAction(self.reload_action)
         file_menu.addAction(self.swap_action)
         file_menu.addSeparator()
@@ -362,7 +326,8 @@ class MainWindow(QMainWindow):
     # ================================================================ files and jobs
 
     def open_dialog(self, slot: int) -> None:
-        start = self.session.slots[slot].path or str(self._recent()[0] if self._recent() else "")
+        recent = self.recent.paths()
+        start = self.session.slots[slot].path or (recent[0] if recent else "")
         path, _ = QFileDialog.getOpenFileName(self, f"Open mesh {SLOT_NAMES[slot]}",
                                               str(Path(start).parent) if start else "",
                                               MESH_FILTER)
@@ -414,7 +379,7 @@ class MainWindow(QMainWindow):
         else:
             s.set_mesh(slot, loaded.mesh, loaded.source)
         if isinstance(loaded.source, FileSource):
-            self._add_recent(loaded.source.path)
+            self.recent.add(loaded.source.path)
         if loaded.mesh.notes:
             self.show_message(f"{loaded.mesh.name}: " + "; ".join(loaded.mesh.notes), 8000)
         self.start_spectrum(slot)
@@ -454,44 +419,19 @@ class MainWindow(QMainWindow):
             if self.session.needs_spectrum(slot):
                 self.start_spectrum(slot)
 
+    @property
+    def jobs(self) -> list[Job]:
+        """The jobs running (or just finished and not yet released)."""
+        return self.job_bar.jobs
+
     def run_job(self, job: Job, text: Optional[str] = None) -> Job:
-        """Run ``job`` with the status-bar progress bar and Cancel button (``text``, if given,
-        becomes its label there); its warnings go to the status bar, and once it has finished
-        it is released."""
-        if text:
-            job.label = text
-        self.jobs.append(job)
-        job.progressed.connect(lambda *_: self._update_progress())
-        job.warned.connect(lambda message, job=job: self.show_message(
-            f"{job.label}: {message}", WARNING_MS))
-        job.finished.connect(lambda job=job: self._job_finished(job))
-        job.start()
-        self._update_progress()
-        return job
-
-    def _job_finished(self, job: Job) -> None:
-        if job in self.jobs:
-            self.jobs.remove(job)
-        job.deleteLater()  # with it go its connections and the closures they hold
-        self._update_progress()
-
-    def _update_progress(self) -> None:
-        running = [j for j in self.jobs if j.running]
-        visible = bool(running)
-        for widget in (self.progress_label, self.progress_bar, self.cancel_button):
-            widget.setVisible(visible)
-        if not running:
-            return
-        fraction = sum(j.fraction for j in running) / len(running)
-        self.progress_bar.setValue(int(1000 * fraction))
-        text = " · ".join(f"{j.label}{': ' + j.message if j.message else ''}" for j in running)
-        self.progress_label.setText(text[:140])
+        """Run ``job`` with the status bar's progress and Cancel (``text``, if given, becomes
+        its label there); its warnings reach the status bar; once finished it is released."""
+        return self.job_bar.run(job, text)
 
     def cancel_jobs(self) -> None:
         """Cancel every running job; what is on screen stays."""
-        for job in list(self.jobs):
-            job.cancel()
-        self.statusBar().showMessage("Cancelling…", 3000)
+        self.job_bar.cancel_all()
 
     def reload(self) -> None:
         """Read both files again (and recompute what changed)."""
@@ -516,11 +456,11 @@ class MainWindow(QMainWindow):
             self.show_error(f"{path}: open both meshes before their correspondence")
             return False
         try:
-            mapping = Correspondence.read(path, a.n_vertices, b.n_vertices).source_of_target
+            truth = Correspondence.read(path, a.n_vertices, b.n_vertices)
         except CorrespondenceError as exc:
             self.show_error(str(exc))
             return False
-        self.session.set_correspondence(mapping, path)
+        self.session.set_correspondence(truth, path)
         self.statusBar().showMessage(f"correspondence from {Path(path).name}", 5000)
         return True
 
@@ -542,35 +482,6 @@ class MainWindow(QMainWindow):
             local = central.mapFrom(self, QPoint(int(x), 0)).x()
             self._on_drop(paths, 0 if local < central.width() / 2 else 1)
             event.acceptProposedAction()
-
-    # ---------------------------------------------------------------- recent files
-
-    def _recent(self) -> list[str]:
-        value = self.settings.value("recent", [])
-        if isinstance(value, str):
-            value = [value]
-        return [str(v) for v in (value or [])]
-
-    def _add_recent(self, path: str) -> None:
-        path = str(Path(path).resolve())
-        recent = [p for p in self._recent() if p != path]
-        self.settings.setValue("recent", [path] + recent[: RECENT_LIMIT - 1])
-        self.settings.sync()
-
-    def _fill_recent_menu(self) -> None:
-        self.recent_menu.clear()
-        recent = self._recent()
-        if not recent:
-            action = self.recent_menu.addAction("(no recent files)")
-            action.setEnabled(False)
-            return
-        for path in recent:
-            sub = self.recent_menu.addMenu(f"{Path(path).name}   —   {Path(path).parent}")
-            for slot in (0, 1):
-                sub.addAction(f"Open as {SLOT_NAMES[slot]}",
-                              lambda slot=slot, path=path: self.open_file(slot, path))
-        self.recent_menu.addSeparator()
-        self.recent_menu.addAction("Clear list", lambda: self.settings.setValue("recent", []))
 
     # ================================================================ pick, errors, pictures
 

@@ -95,7 +95,7 @@ def test_make_b_keeps_the_ground_truth_and_reports_rank_and_hit_rate(qtbot, make
     assert ("a hit" if rank <= top else "a miss") in text
 
     # the session holds B's map to A, so the viewer's green marker sits on the true match
-    assert np.array_equal(session.correspondence, expected.ground_truth)
+    assert np.array_equal(session.correspondence.source_of_target, expected.ground_truth)
     assert session.true_correspondent() == true
     poly, actor = window.scene.true_markers[1]
     assert actor.GetVisibility()
@@ -222,7 +222,7 @@ def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_wi
     qtbot.waitUntil(lambda: window.last_error is not None and not window.jobs, timeout=30000)
     assert "bad.gt.txt" in window.last_error and "holds 2 indices" in window.last_error
     assert session.slots[1].mesh.hash == shown
-    assert np.array_equal(session.correspondence, expected.ground_truth)  # B's map stays too
+    assert np.array_equal(session.correspondence.source_of_target, expected.ground_truth)  # B's map stays too
 
     # another B replaces the perturbed one: its ground truth goes with it
     session.set_mesh(1, load_mesh(tube_file))

@@ -105,8 +105,9 @@ def truth_from_session(session) -> Optional[Correspondence]:
     vertex order), or None."""
     a, b = (slot.mesh for slot in session.slots)
     if session.correspondence is not None and a is not None:
-        truth = session.source_of_target()
-        return Correspondence(truth, a.n_vertices) if truth is not None else None
+        if session.correspondence_slot == 1:
+            return session.correspondence
+        return Correspondence(session.source_of_target(), a.n_vertices)  # swapped: A → B
     if session.parameters.vertex_order and session.vertex_order_applies():
         return Correspondence.identity(a.n_vertices, b.n_vertices)
     return None

@@ -1,5 +1,6 @@
-"""The Fields dock's view: both meshes side by side, each colored by one scalar field, in their
-own viewports (the main view's distances stay as they are)."""
+"""The Fields dock's view: both meshes side by side, each colored by one scalar field, in a
+second :class:`~.viewer.Viewports` widget of its own (so the main view's distances stay as
+they are), drawn by the same :class:`~.viewer.PairView` as the main view."""
 
 from __future__ import annotations
 
@@ -8,93 +9,87 @@ from typing import Optional
 import numpy as np
 from qtpy.QtWidgets import QVBoxLayout, QWidget
 
+from .viewer import PairView, Viewports
+
 __all__ = ["FieldView"]
 
 SLOT_NAMES = ("A", "B")
+MARKER_COLOR = "white"
 
 
 class FieldView(QWidget):
-    """Both meshes side by side, colored by one scalar field each (own viewports, so the main
-    view's distances stay as they are).
+    """Both meshes colored by one field each.
 
     Attributes
     ----------
     fields : list of (n,) float64 or None
         The arrays that reached the two surfaces.
     color_range : (float, float)
+    surfaces : list of pyvista.PolyData or None
+        The surfaces (their point array ``"field"`` is what is drawn).
     """
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        from pyvistaqt import QtInteractor
-
-        self.plotter = QtInteractor(self, shape=(1, 2), border=False, auto_update=False)
+        self.plotter = Viewports(self)
         self.plotter.setMinimumSize(320, 160)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.plotter, 1)
-        self.meshes = [None, None]
-        self.surfaces = [None, None]
-        self.actors = [None, None]
+        self.pair = PairView(self.plotter)
+        self.pair.set_linked(True)
         self.fields: list[Optional[np.ndarray]] = [None, None]
         self.color_range = (0.0, 1.0)
         self.colormap = "inferno"
         self.title = ""
         self.log_scale = False
-        self._markers = [None, None]
-        for renderer in self.plotter.renderers:
-            renderer.set_background("#26292e", top="#3b4048")
-        # VTK's own one-letter keys (w, s, e, q, …) must not steal the window's shortcuts
-        self.plotter.iren.interactor.RemoveObservers("CharEvent")
-        self.plotter.renderers[1].camera = self.plotter.renderers[0].camera
+        self.markers = [self.pair.marker(slot, "field-marker", MARKER_COLOR, 14)
+                        for slot in (0, 1)]
+
+    @property
+    def meshes(self) -> list:
+        return self.pair.meshes
+
+    @property
+    def surfaces(self) -> list:
+        return self.pair.surfaces
+
+    @property
+    def actors(self) -> list:
+        return self.pair.surface_actors
 
     def set_meshes(self, meshes, direction=None) -> None:
         """Show the two meshes (core Meshes or None), uncolored; a new mesh resets the view
         (looking as ``direction`` = (position, focal point, view up) does, when given)."""
-        import pyvista as pv
-
         changed = False
         for slot in (0, 1):
             mesh = meshes[slot] if slot < len(meshes) else None
             if mesh is self.meshes[slot]:
                 continue
-            self.plotter.subplot(0, slot)
-            name = f"field-surface-{slot}"
-            self.plotter.remove_actor(name, reset_camera=False)
-            self.plotter.remove_actor(f"field-marker-{slot}", reset_camera=False)
-            self._markers[slot] = None
-            self.meshes[slot] = mesh
+            self.markers[slot][1].SetVisibility(False)
             self.fields[slot] = None
             changed = True
-            if mesh is None:
-                self.surfaces[slot] = self.actors[slot] = None
-                continue
-            surface = pv.PolyData.from_regular_faces(np.asarray(mesh.vertices),
-                                                     np.asarray(mesh.faces))
-            surface.point_data["field"] = np.zeros(mesh.n_vertices)
-            actor = self.plotter.add_mesh(surface, scalars="field", cmap=self.colormap,
-                                          name=name, show_scalar_bar=False, reset_camera=False,
-                                          pickable=False, smooth_shading=True)
-            actor.GetMapper().ScalarVisibilityOff()
-            self.surfaces[slot], self.actors[slot] = surface, actor
+            actor = self.pair.put_surface(slot, mesh, f"field-surface-{slot}", "field",
+                                          scalars="field", cmap=self.colormap, pickable=False,
+                                          smooth_shading=True)
+            if actor is not None:
+                actor.GetMapper().ScalarVisibilityOff()
         if changed:
             self.reset_view(direction)
 
     def reset_view(self, direction=None) -> None:
         """Fit both meshes; with ``direction`` = (position, focal point, view up), say the
         main view's, look from there first, so both views show the meshes the same way round."""
-        renderer = self.plotter.renderers[0]
+        renderer = self.pair.renderers[0]
         if direction is not None:
             position, focal, up = direction
             own = renderer.GetActiveCamera()
             own.SetPosition(position)
             own.SetFocalPoint(focal)
             own.SetViewUp(up)
-        present = [m for m in self.meshes if m is not None]
-        if present:
-            points = np.vstack([m.vertices for m in present])
-            low, high = points.min(axis=0), points.max(axis=0)
-            renderer.ResetCamera([low[0], high[0], low[1], high[1], low[2], high[2]])
+        bounds = self.pair.bounds()
+        if bounds is not None:
+            renderer.ResetCamera(bounds)
             renderer.GetActiveCamera().Zoom(1.4)  # the bounding sphere leaves wide margins
         self.render()
 
@@ -165,29 +160,21 @@ class FieldView(QWidget):
 
     def show_markers(self, points) -> None:
         """One white dot per viewport at ``points[slot]`` ((3,) or None): the pick."""
-        import pyvista as pv
-
         for slot in (0, 1):
             point = points[slot] if slot < len(points) else None
-            name = f"field-marker-{slot}"
+            poly, actor = self.markers[slot]
             if point is None or self.meshes[slot] is None:
-                if self._markers[slot] is not None:
-                    self._markers[slot].SetVisibility(False)
+                actor.SetVisibility(False)
                 continue
-            self.plotter.subplot(0, slot)
-            self._markers[slot] = self.plotter.add_mesh(
-                pv.PolyData(np.asarray(point, np.float64).reshape(1, 3)), color="white",
-                point_size=14, render_points_as_spheres=True, name=name, pickable=False,
-                reset_camera=False, show_scalar_bar=False)
+            poly.points = np.asarray(point, np.float64).reshape(1, 3)
+            actor.SetVisibility(True)
         self.render()
 
     def render(self) -> None:
-        for renderer in self.plotter.renderers:
-            renderer.ResetCameraClippingRange()
-        self.plotter.render()
+        self.pair.render()
 
     def screenshot(self) -> np.ndarray:
-        return self.plotter.screenshot(None, return_img=True)
+        return self.pair.screenshot()
 
     def close_plotter(self) -> None:
         if not getattr(self.plotter, "_closed", False):
@@ -203,7 +190,3 @@ def _range(values, symmetric: bool) -> tuple[float, float]:
     if not high > low:
         high = low + (abs(low) or 1.0) * 1e-6
     return low, high
-
-
-# ============================================================================ docks
-

@@ -16,10 +16,12 @@ from typing import Callable, Optional
 import numpy as np
 import pyvista as pv
 import vtk
+from pyvistaqt import QtInteractor
 
 from .lines import CrossLines, world_to_display
 
-__all__ = ["Scene", "world_to_display", "SURFACE_COLOR"]
+__all__ = ["Scene", "PairView", "Viewports", "lookup_table", "world_to_display",
+           "SURFACE_COLOR"]
 
 SURFACE_COLOR = "#d8d8d8"
 PICK_COLOR = "#ff2bd6"
@@ -33,7 +35,7 @@ FIT_ZOOM = 1.6
 CLICK_TOLERANCE = 3
 
 
-def _lookup_table(colormap: str) -> vtk.vtkLookupTable:
+def lookup_table(colormap: str) -> vtk.vtkLookupTable:
     import matplotlib
 
     cmap = matplotlib.colormaps[colormap]
@@ -51,39 +53,159 @@ def _points(points: np.ndarray) -> pv.PolyData:
     return poly
 
 
-class Scene:
-    """The two viewports of a (1, 2)-shaped pyvista plotter (a pyvistaqt ``QtInteractor``).
+def _bounds(meshes) -> Optional[list]:
+    """[x0, x1, y0, y1, z0, z1] around the meshes given (None entries skipped), or None."""
+    present = [m for m in meshes if m is not None]
+    if not present:
+        return None
+    low = np.min([m.vertices.min(axis=0) for m in present], axis=0)
+    high = np.max([m.vertices.max(axis=0) for m in present], axis=0)
+    return [low[0], high[0], low[1], high[1], low[2], high[2]]
+
+
+class Viewports(QtInteractor):
+    """A pyvistaqt render widget with two viewports side by side (A left, B right); files
+    dropped on its left half go to A, on its right half to B (when ``on_drop`` is given)."""
+
+    def __init__(self, parent=None, on_drop=None, multi_samples: Optional[int] = None):
+        kwargs = {} if multi_samples is None else {"multi_samples": multi_samples}
+        super().__init__(parent, shape=(1, 2), border=False, auto_update=False, **kwargs)
+        self.on_drop = on_drop
+        self.setAcceptDrops(on_drop is not None)
+
+    def dragEnterEvent(self, event):  # noqa: N802 - Qt's name
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dragMoveEvent(self, event):  # noqa: N802
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dropEvent(self, event):  # noqa: N802
+        paths = [u.toLocalFile() for u in event.mimeData().urls() if u.isLocalFile()]
+        if paths and self.on_drop is not None:
+            x = event.position().x() if hasattr(event, "position") else event.pos().x()
+            self.on_drop(paths, 0 if x < self.width() / 2 else 1)
+            event.acceptProposedAction()
+
+
+class PairView:
+    """Both meshes side by side in the two viewports of a :class:`Viewports` widget: one
+    surface actor per mesh, point markers, one camera when linked, and rendering. The main
+    view (:class:`Scene`) and the Fields dock's view (:mod:`.field_view`) are both built on it.
 
     Parameters
     ----------
-    plotter : pyvista.Plotter with ``shape=(1, 2)``
-    on_pick : callable(slot, vertex), optional
-        Called when a left click without drag lands on a surface.
+    plotter : Viewports (or any pyvista plotter of shape (1, 2))
     """
 
-    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None,
-                 request_render: Optional[Callable[[], None]] = None):
+    def __init__(self, plotter):
         self.plotter = plotter
-        self.on_pick = on_pick
-        # software rendering costs ~0.1 s a frame: a caller may coalesce the frames asked for
-        # while it updates (the window does); render() itself always renders now
-        self.request_render = request_render or self.render
         self.renderers = [plotter.renderers[0], plotter.renderers[1]]
         self.meshes = [None, None]
         self.surfaces: list[Optional[pv.PolyData]] = [None, None]
         self.surface_actors = [None, None]
         self.linked = True
+        for renderer in self.renderers:
+            renderer.set_background("#26292e", top="#3b4048")
+        # VTK's own one-letter keys (w: wireframe, e/q: exit, …) and pyvista's would fight the
+        # window's shortcuts; the window offers what matters through its menus
+        plotter.iren.interactor.RemoveObservers("CharEvent")
+        plotter.iren.clear_key_event_callbacks()
+
+    def put_surface(self, slot: int, mesh, name: str, array: str, normals: bool = False,
+                    **add_mesh):
+        """Show ``mesh`` (a core Mesh, or None) in viewport ``slot`` as one new surface actor
+        called ``name`` (replacing the one there), with a zero point array ``array`` to color
+        later (and vertex normals, with ``normals``); returns the actor (None for None)."""
+        self.plotter.subplot(0, slot)
+        self.meshes[slot] = mesh
+        if self.surface_actors[slot] is not None:
+            self.plotter.remove_actor(name, reset_camera=False)
+        self.surfaces[slot] = self.surface_actors[slot] = None
+        if mesh is None:
+            return None
+        surface = pv.PolyData.from_regular_faces(np.asarray(mesh.vertices),
+                                                 np.asarray(mesh.faces))
+        if normals:
+            surface.compute_normals(cell_normals=False, split_vertices=False, inplace=True,
+                                    auto_orient_normals=False, consistent_normals=False)
+        surface.point_data[array] = np.zeros(mesh.n_vertices)
+        if normals:
+            surface.set_active_scalars(None)
+        actor = self.plotter.add_mesh(surface, name=name, reset_camera=False,
+                                      show_scalar_bar=False, **add_mesh)
+        self.surfaces[slot], self.surface_actors[slot] = surface, actor
+        return actor
+
+    def marker(self, slot: int, name: str, color, size: float):
+        """(points, actor): a point marker in viewport ``slot``, made once and hidden; move it
+        by ``points.shallow_copy(...)`` and show it with the actor's visibility."""
+        poly = _points(np.zeros((1, 3)))
+        self.plotter.subplot(0, slot)
+        actor = self.plotter.add_mesh(poly, color=color, point_size=size,
+                                      render_points_as_spheres=True, pickable=False,
+                                      name=f"{name}-{slot}", reset_camera=False,
+                                      show_scalar_bar=False)
+        actor.SetVisibility(False)
+        return poly, actor
+
+    def bounds(self) -> Optional[list]:
+        return _bounds(self.meshes)
+
+    def set_linked(self, linked: bool) -> None:
+        """Share one camera between A and B (linked) or give B its own copy (free)."""
+        self.linked = bool(linked)
+        if self.linked:
+            self.renderers[1].camera = self.renderers[0].camera
+        else:
+            self.renderers[1].camera = self.renderers[0].camera.copy()
+
+    def render(self) -> None:
+        """Render now."""
+        bounds = self.bounds()
+        for renderer in self.renderers:
+            # a linked camera must not clip the other mesh: fit the clipping range to both
+            if self.linked and bounds is not None:
+                renderer.ResetCameraClippingRange(bounds)
+            else:
+                renderer.ResetCameraClippingRange()
+        self.plotter.render()
+
+    def screenshot(self) -> np.ndarray:
+        """(h, w, 3) uint8 image of the render window as it is now."""
+        return self.plotter.screenshot(None, return_img=True)
+
+
+class Scene(PairView):
+    """The main view: both meshes colored by feature distance, markers for the pick and its
+    matches, the lines across the viewports, the scalar bar, and picking.
+
+    Parameters
+    ----------
+    plotter : Viewports
+    on_pick : callable(slot, vertex), optional
+        Called when a left click without drag lands on a surface.
+    request_render : callable(), optional
+        Asks for a frame (the window coalesces them); by default :meth:`render`.
+    """
+
+    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None,
+                 request_render: Optional[Callable[[], None]] = None):
+        super().__init__(plotter)
+        self.on_pick = on_pick
+        # software rendering costs a good part of a second a frame: a caller may coalesce the
+        # frames asked for while it updates (the window does); render() always renders now
+        self.request_render = request_render or self.render
         self.log_scale = True
         self.colormap = "turbo"
-        self.lut = _lookup_table(self.colormap)
+        self.lut = lookup_table(self.colormap)
         # the k matches span a narrow part of the surface range; their own table spreads
         # them from best (blue) to k-th (red)
-        self.match_lut = _lookup_table(self.colormap)
+        self.match_lut = lookup_table(self.colormap)
         self.scalar_range = (1.0, 2.0)
         self.match_range = (0.0, 1.0)
         self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
-        for renderer in self.renderers:
-            renderer.set_background("#26292e", top="#3b4048")
         self._build_markers()
         self._build_overlay()
         self._install_picking()
@@ -92,13 +214,7 @@ class Scene:
     # ------------------------------------------------------------------ building
 
     def _marker(self, slot: int, name: str, color, size: float, scalars: bool = False):
-        poly = _points(np.zeros((1, 3)))
-        self.plotter.subplot(0, slot)
-        actor = self.plotter.add_mesh(poly, color=color, point_size=size,
-                                      render_points_as_spheres=True, pickable=False,
-                                      name=f"{name}-{slot}", reset_camera=False,
-                                      show_scalar_bar=False, lighting=True)
-        actor.SetVisibility(False)
+        poly, actor = self.marker(slot, name, color, size)
         if scalars:
             mapper = actor.GetMapper()
             mapper.SetLookupTable(self.match_lut)
@@ -176,10 +292,6 @@ class Scene:
         style = interactor.GetInteractorStyle()
         style.AddObserver("LeftButtonPressEvent", self._on_press)
         style.AddObserver("LeftButtonReleaseEvent", self._on_release)
-        # VTK's own one-letter keys (w: wireframe, e/q: exit, …) and pyvista's would fight the
-        # window's shortcuts; the window offers what matters through its menus.
-        interactor.RemoveObservers("CharEvent")
-        self.plotter.iren.clear_key_event_callbacks()
 
     # ------------------------------------------------------------------ picking
 
@@ -222,24 +334,9 @@ class Scene:
 
     def set_mesh(self, slot: int, mesh) -> None:
         """Show ``mesh`` (a core Mesh, or None) in viewport ``slot``: one new actor per load."""
-        self.plotter.subplot(0, slot)
-        name = f"surface-{slot}"
-        self.meshes[slot] = mesh
-        if mesh is None:
-            if self.surface_actors[slot] is not None:
-                self.plotter.remove_actor(name, reset_camera=False)
-            self.surfaces[slot] = None
-            self.surface_actors[slot] = None
-        else:
-            surface = pv.PolyData.from_regular_faces(np.asarray(mesh.vertices),
-                                                     np.asarray(mesh.faces))
-            surface.compute_normals(cell_normals=False, split_vertices=False, inplace=True,
-                                    auto_orient_normals=False, consistent_normals=False)
-            surface.point_data["distance"] = np.zeros(mesh.n_vertices)
-            surface.set_active_scalars(None)
-            actor = self.plotter.add_mesh(surface, color=SURFACE_COLOR, name=name,
-                                          pickable=True, reset_camera=False,
-                                          show_scalar_bar=False, smooth_shading=False)
+        actor = self.put_surface(slot, mesh, f"surface-{slot}", "distance", normals=True,
+                                 color=SURFACE_COLOR, pickable=True, smooth_shading=False)
+        if actor is not None:
             actor.GetProperty().SetInterpolationToPhong()
             actor.GetProperty().SetSpecular(0.15)
             mapper = actor.GetMapper()
@@ -249,16 +346,8 @@ class Scene:
             mapper.SelectColorArray("distance")
             mapper.InterpolateScalarsBeforeMappingOn()
             mapper.ScalarVisibilityOff()
-            self.surfaces[slot] = surface
-            self.surface_actors[slot] = actor
         self.hide_pick()
         self.reset_view()
-
-    def swap(self) -> None:
-        """Exchange the viewports' contents (A ↔ B)."""
-        meshes = list(self.meshes)
-        for slot in (0, 1):
-            self.set_mesh(slot, meshes[1 - slot])
 
     def show_distances(self, distances) -> None:
         """Color each surface by its (n,) distances, or plain where the entry is None.
@@ -360,7 +449,7 @@ class Scene:
     # ------------------------------------------------------------------ appearance
 
     def set_colormap(self, name: str) -> None:
-        fresh = _lookup_table(name)
+        fresh = lookup_table(name)
         for table in (self.lut, self.match_lut):
             for i in range(256):
                 table.SetTableValue(i, *fresh.GetTableValue(i))
@@ -384,14 +473,6 @@ class Scene:
 
     # ------------------------------------------------------------------ cameras
 
-    def _bounds(self):
-        present = [m for m in self.meshes if m is not None]
-        if not present:
-            return None
-        points = np.vstack([m.vertices for m in present])
-        low, high = points.min(axis=0), points.max(axis=0)
-        return [low[0], high[0], low[1], high[1], low[2], high[2]]
-
     def reset_view(self) -> None:
         """Front view (looking down −z, y up: how most scanned shapes are stored), fitting the
         meshes; in linked mode one camera fits both."""
@@ -401,7 +482,7 @@ class Scene:
             camera.SetPosition(0, 0, 1)
             camera.SetViewUp(0, 1, 0)
         if self.linked:
-            bounds = self._bounds()
+            bounds = self.bounds()
             if bounds is not None:
                 self.renderers[0].ResetCamera(bounds)
                 self.renderers[0].ResetCameraClippingRange(bounds)
@@ -409,10 +490,7 @@ class Scene:
         else:
             for slot, renderer in enumerate(self.renderers):
                 if self.meshes[slot] is not None:
-                    v = self.meshes[slot].vertices
-                    low, high = v.min(axis=0), v.max(axis=0)
-                    bounds = [low[0], high[0], low[1], high[1], low[2], high[2]]
-                    renderer.ResetCamera(bounds)
+                    renderer.ResetCamera(_bounds([self.meshes[slot]]))
                     self._fit(renderer, [self.meshes[slot]])
         self.request_render()
 
@@ -434,25 +512,5 @@ class Scene:
         renderer.GetActiveCamera().Zoom(float(min(FIT_ZOOM, 0.9 * (half / reach).min())))
 
     def set_linked(self, linked: bool) -> None:
-        """Share one camera between A and B (linked) or give B its own copy (free)."""
-        self.linked = bool(linked)
-        if self.linked:
-            self.renderers[1].camera = self.renderers[0].camera
-        else:
-            self.renderers[1].camera = self.renderers[0].camera.copy()
+        super().set_linked(linked)
         self.request_render()
-
-    def render(self) -> None:
-        """Render now (tests and screenshots want the frame; others use request_render)."""
-        bounds = self._bounds()
-        for renderer in self.renderers:
-            # a linked camera must not clip the other mesh: fit the clipping range to both
-            if self.linked and bounds is not None:
-                renderer.ResetCameraClippingRange(bounds)
-            else:
-                renderer.ResetCameraClippingRange()
-        self.plotter.render()
-
-    def screenshot(self) -> np.ndarray:
-        """(h, w, 3) uint8 image of the render window as it is now."""
-        return self.plotter.screenshot(None, return_img=True)
