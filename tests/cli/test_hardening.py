@@ -21,7 +21,7 @@ import pytest
 from wksviewer.cli import main
 from wksviewer.core import load_mesh
 from wksviewer.core.meshio import write_mesh
-from wksviewer.core.shapes import bumpy_ellipsoid, ellipsoid
+from wksviewer.core.shapes import bumpy_ellipsoid, ellipsoid, icosphere
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -391,3 +391,15 @@ def test_class13_messages_quote_the_file_and_say_what_is_wrong(files, capsys, tm
     code, err = run(["descriptors", files["a"], "--k", "20", "-o", tmp_path / "z.npz"], capsys)
     assert code == 0 and "wksviewer: warning: XDG_CACHE_HOME=relative/cache is not an absolute" \
         in err
+
+
+def test_class9_k_that_splits_a_repeated_eigenvalue_is_said(files, capsys):
+    sphere = files["dir"] / "sphere.ply"
+    write_mesh(sphere, icosphere(2))  # λ₁ = λ₂ = λ₃ (l = 1), then five equal ones (l = 2)
+    code, err = run(["descriptors", sphere, "--k", "2", "-o", files["dir"] / "s.npz"], capsys)
+    assert code == 0
+    assert "wksviewer: warning:" in err and "repeated eigenvalue" in err and "1 more beyond" in err
+    for whole in ("3", "8"):  # the whole cluster: nothing to say
+        code, err = run(["descriptors", sphere, "--k", whole, "-o", files["dir"] / "s.npz"],
+                        capsys)
+        assert code == 0 and "repeated eigenvalue" not in err

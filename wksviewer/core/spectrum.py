@@ -8,6 +8,7 @@ connected components (λ ≤ 1e-8·λ_max, relative), and returns ``k`` non-zero
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -21,10 +22,18 @@ from .mesh import Mesh
 from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
 
 __all__ = ["Spectrum", "compute_spectrum", "eigenvalue_cluster", "log_eigenvalue_ratio",
-           "ZERO_TOLERANCE"]
+           "ClusterWarning", "ZERO_TOLERANCE", "DEGENERATE_RTOL"]
 
 #: Eigenvalues at or below this fraction of the largest computed one count as zero.
 ZERO_TOLERANCE = 1e-8
+#: Eigenvalues closer than this (relative) are one eigenvalue as far as the solvers can tell
+#: (a symmetric shape's, such as the sphere's 2l+1): their eigenvectors are any basis of it.
+DEGENERATE_RTOL = 1e-6
+
+
+class ClusterWarning(UserWarning):
+    """The eigenpairs end inside a repeated eigenvalue: if the cut at k splits its eigenspace,
+    the eigenvectors kept are an arbitrary part of it, and so are signatures built from them."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,7 +129,9 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
         if cached is not None:
             if progress:
                 progress(1.0, "spectrum read from cache")
-            return Spectrum(mesh_hash=mesh.hash, **cached)
+            spectrum = Spectrum(mesh_hash=mesh.hash, **cached)
+            _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian)
+            return spectrum
 
     check_cancel(cancel)
     report = sub_progress(progress, 0.0, 1.0)
@@ -149,7 +160,37 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
                         solver_used, mesh.hash, area)
     if folder is not None:
         write_spectrum(path, key, spectrum)
+    _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian)
     return spectrum
+
+
+def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian: str) -> None:
+    """A :class:`ClusterWarning` when the last eigenvalue repeats beyond the k returned. Only a
+    repeated last eigenvalue (a symmetric shape) is looked at further: then Sylvester's inertia
+    of ``L − σM`` just above it counts the eigenvalues below σ (one factorization)."""
+    from .eigen.fast import CertificationError, count_below
+
+    evals = spectrum.evals
+    if spectrum.k < k or evals.size < 2 or evals[-1] - evals[-2] > DEGENERATE_RTOL * evals[-1]:
+        return  # the mesh gave all it has, or the last eigenvalue stands apart
+    first, _ = eigenvalue_cluster(evals, evals.size - 1, rtol=DEGENERATE_RTOL)
+    operators = build_operators(mesh, spectrum.laplacian if laplacian == "auto" else laplacian)
+    used = operators.mass > 0
+    stiffness = operators.stiffness[used][:, used]
+    mass = operators.mass[used] / float(operators.mass.sum())
+    try:
+        below = count_below(stiffness, mass, float(evals[-1]) * (1 + 1e3 * DEGENERATE_RTOL))
+    except CertificationError:
+        below = None
+    held = spectrum.k + spectrum.n_components
+    if below is not None and below <= held:
+        return  # the whole cluster is there
+    more = f"{below - held} more" if below is not None else "maybe more"
+    warnings.warn(ClusterWarning(
+        f"{mesh.source or mesh.name}: the {spectrum.k} eigenpairs end inside a repeated "
+        f"eigenvalue (λ = {evals[-1]:.6g}: {evals.size - first} of it here, {more} beyond), so "
+        "the descriptors depend on an arbitrary basis of its eigenspace; ask for more "
+        "eigenpairs, to take the whole cluster, or fewer"), stacklevel=3)
 
 
 def eigenvalue_cluster(eigenvalues, index: int, rtol: float = 0.01) -> tuple[int, int]:
