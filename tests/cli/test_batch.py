@@ -9,7 +9,6 @@ file exactly.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import signal
@@ -28,7 +27,8 @@ from wksviewer.core.dataset import read_grid, read_manifest
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.shapes import bumpy_ellipsoid, torus
 
-ROOT = Path(__file__).resolve().parents[2]
+from .cluster import ROOT, environment as _environment
+
 K = 24
 OPTIONS = ["--k", str(K), "--energies", "40"]
 
@@ -51,12 +51,6 @@ def dataset(tmp_path_factory):
     paths = _write_set(folder, 5)
     spectra = {p: compute_spectrum(load_mesh(p), K, cache=False) for p in paths}
     return folder, paths, spectra
-
-
-def _environment() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    return env
 
 
 def _check_outputs(folder: Path, out: Path, paths, spectra, tmp_path, kinds=("wks",)):
@@ -103,10 +97,14 @@ def test_batch_on_a_local_cluster(dataset, tmp_path, capsys):
     folder, paths, spectra = dataset
     out = tmp_path / "out"
     cache = tmp_path / "cache"
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "MALLOC_TRIM_THRESHOLD_")
+    environment = {name: os.environ.get(name) for name in names}
     code = main(["batch", str(folder), "-o", str(out), "--cache", str(cache), "--workers", "2",
                  "--kind", "wks,hks"] + OPTIONS)
     err = capsys.readouterr().err
     assert code == 0, err
+    # Dask writes its workers' settings into the client's environment; the command undoes it
+    assert {name: os.environ.get(name) for name in names} == environment
     assert "local Dask cluster: 2 workers × 1 thread" in err
     assert "5 spectrum jobs run" in err and "0 failed" in err
     assert len(list(cache.glob("*.npz"))) == 5  # the spectra went to --cache
@@ -132,6 +130,7 @@ def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
     assert all(manifest[p.relative_to(folder).as_posix()].ok for p in paths)
     assert not (out / "broken.obj.npz").exists()
     assert read_grid(out / "grid.npz").meshes == 3  # the bad mesh is not in the grid
+    assert read_grid(out / "grid.npz").root == str(folder)
 
 
 def test_a_rerun_skips_what_is_done_and_force_redoes_it(tmp_path, capsys):
@@ -188,10 +187,11 @@ def test_bad_options_are_one_line(tmp_path, capsys):
     folder = tmp_path / "set"
     _write_set(folder, 1)
     cases = [(["--kind", "wks,gps"], "--kind: unknown kind gps"),
-             (["--workers", "0"], "--workers must be at least 1"),
+             (["--workers", "0"], "--workers must be an integer from 1 to 1024, got 0"),
              (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
               "--workers sizes the local cluster"),
-             (["--margin", "-1"], "--margin must be at least 0")]
+             (["--margin", "-1"], "--margin must be a number from 0 to 10, got -1"),
+             (["--variance", "nan"], "--variance must be a number from 1 to 50, got nan")]
     for extra, message in cases:
         assert main(["batch", str(folder), "-o", str(tmp_path / "o")] + extra) == 2
         err = capsys.readouterr().err.strip().splitlines()
@@ -201,61 +201,6 @@ def test_bad_options_are_one_line(tmp_path, capsys):
 
 
 # --- a real scheduler and two workers as subprocesses ----------------------------------------
-
-class Cluster:
-    """``dask scheduler`` and two ``dask worker`` processes on localhost (each in its own
-    process group, ended by its id)."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-        self.processes = []
-        scheduler_file = folder / "scheduler.json"
-        self._start([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host",
-                     "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
-                     str(scheduler_file)], "scheduler")
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists():
-            assert time.monotonic() < deadline, "the scheduler did not start"
-            time.sleep(0.1)
-        time.sleep(0.2)
-        self.address = json.loads(scheduler_file.read_text())["address"]
-        for number in range(2):
-            self._start([sys.executable, "-m", "distributed.cli.dask_worker", self.address,
-                         "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
-                         "--name", f"worker-{number}"], f"worker-{number}")
-        from distributed import Client
-
-        self.client = Client(self.address, timeout="30s")
-        self.client.wait_for_workers(2, timeout=60)
-
-    def _start(self, command, name):
-        log = open(self.folder / f"{name}.log", "w")
-        self.processes.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
-                                               env=_environment(), start_new_session=True))
-
-    def worker_pids(self) -> dict:
-        return self.client.run(os.getpid)
-
-    def close(self):
-        self.client.close()
-        for process in reversed(self.processes):  # workers (and their nannies) first
-            if process.poll() is None:
-                os.killpg(process.pid, signal.SIGTERM)
-        for process in self.processes:
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(process.pid, signal.SIGKILL)
-                process.wait()
-
-
-@pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
-    pytest.importorskip("distributed")
-    running = Cluster(tmp_path_factory.mktemp("dask"))
-    yield running
-    running.close()
-
 
 def test_batch_on_a_scheduler_with_two_worker_processes(cluster, dataset, tmp_path, capsys):
     folder, paths, spectra = dataset
@@ -352,3 +297,27 @@ def test_ctrl_c_stops_the_local_cluster_cleanly(tmp_path):
     # what finished is in the manifest, so a rerun resumes from it
     manifest = read_manifest(out / "manifest.csv")
     assert 1 <= len(manifest) < 12 and all(r.status == "pending" for r in manifest.values())
+
+
+def test_single_pair_commands_and_the_app_never_import_dask(tmp_path):
+    """Dask is loaded by batch and eval --pairs only: --help, descriptors, a single eval and the
+    app's modules start without it."""
+    folder = tmp_path / "set"
+    a, b = _write_set(folder, 2, subdivisions=2)
+    code = f"""
+import sys
+from wksviewer.cli import main
+main(["descriptors", {str(a)!r}, "-o", {str(tmp_path / 'x.npz')!r}, "--k", "10"])
+main(["eval", {str(a)!r}, {str(b)!r}, "--k", "10", "--refs", "random:10", "--geodesic", "none"])
+try:
+    main(["--help"])
+except SystemExit:
+    pass
+import wksviewer.app.window
+print(sorted(m for m in sys.modules if m.split(".")[0] in ("dask", "distributed")))
+"""
+    env = dict(_environment(), QT_QPA_PLATFORM="offscreen")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=ROOT, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "[]"

@@ -43,6 +43,7 @@ def test_find_meshes_folders_files_globs_named_from_the_common_folder(tmp_path, 
 
     found = find_meshes([tmp_path / "set"])
     assert [e.relative for e in found] == ["a.obj", "deep/b.ply", "deep/deeper/c.off"]
+    assert {e.root for e in found} == {tmp_path / "set"}
     assert all(e.path.is_absolute() and e.path.is_file() for e in found)
 
     # a folder and a file elsewhere: named from their common folder; the same file twice once
@@ -64,7 +65,7 @@ def test_find_meshes_says_what_is_wrong(tmp_path):
 
 
 def test_the_set_grid_from_eigenvalue_bounds_is_the_grid_of_all_spectra(spectra):
-    settings = BatchSettings(k=K, n_energies=60, variance=5.0, margin=1.5)
+    settings = BatchSettings(k=K, n_energies=60, sigma_steps=5.0, margin=1.5)
     grid = set_grids([(s.evals[0], s.evals[-1]) for s in spectra], settings)
     expected = energy_grid(*spectra, n_energies=60, sigma_steps=5.0, margin=1.5)
     np.testing.assert_array_equal(grid.energy.energies, expected.energies)
@@ -94,11 +95,12 @@ def test_compute_descriptors_on_a_given_grid(spectra):
 
 def test_grid_file_round_trip_and_bad_files(tmp_path, spectra):
     settings = BatchSettings(k=K, kinds=("wks", "hks"), margin=0.0, laplacian="cotan")
-    grid = set_grids([(s.evals[0], s.evals[-1]) for s in spectra], settings)
+    grid = set_grids([(s.evals[0], s.evals[-1]) for s in spectra], settings, "/data/set")
     path = tmp_path / "grid.npz"
     write_grid(path, grid)
     back = read_grid(path)
     assert back.same_as(grid) and back.settings == settings and back.meshes == 4
+    assert back.root == "/data/set"
     for name in ("sigma", "delta", "log_e1", "log_en", "sigma_steps", "margin"):
         assert getattr(back.energy, name) == getattr(grid.energy, name), name
     assert back.energy.log_e1 == grid.energy.log_e1 and back.energy.e_max == grid.energy.e_max

@@ -18,7 +18,7 @@ import sys
 import threading
 import time
 
-from ._common import CommandError, TextProgress
+from ._common import CommandError, TextProgress, check_range
 
 __all__ = ["add_cluster_arguments", "DaskCluster", "run_jobs", "check_cluster_arguments",
            "default_workers"]
@@ -45,11 +45,11 @@ def add_cluster_arguments(p) -> None:
 
 
 def check_cluster_arguments(args) -> None:
-    """CommandError for sizes below 1, or sizes given with ``--scheduler``."""
+    """CommandError for sizes out of range, or sizes given with ``--scheduler``."""
     for option, value in (("--workers", args.workers),
                           ("--threads-per-worker", args.threads_per_worker)):
-        if value is not None and value < 1:
-            raise CommandError(f"{option} must be at least 1, got {value}")
+        if value is not None:
+            check_range(option, value, 1, 1024, what="an integer")
         if value is not None and args.scheduler:
             raise CommandError(f"{option} sizes the local cluster; the cluster at "
                                f"{args.scheduler} has its own workers")
@@ -68,6 +68,7 @@ class DaskCluster:
         self.stream = stream or sys.stderr
         self._client = None
         self._cluster = None
+        self._environment: dict = {}
 
     def __enter__(self) -> "DaskCluster":
         try:
@@ -87,6 +88,7 @@ class DaskCluster:
         return self._client
 
     def _start(self):
+        import dask
         from distributed import Client, LocalCluster
 
         args = self.args
@@ -107,9 +109,18 @@ class DaskCluster:
                 if threading.current_thread() is threading.main_thread() else None
             try:
                 # a free port: never the fixed 8787 another user's cluster may hold
-                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=threads,
-                                             processes=True, dashboard_address=":0",
-                                             silence_logs=logging.ERROR)
+                # set before a worker starts (numpy reads it once, on import); a nanny keeps
+                # it for the workers it restarts. A value in our environment (the user's)
+                # wins, as in Dask; Dask also writes these into our os.environ as it spawns,
+                # which _restore_environment undoes
+                environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}),
+                           **_blas_environment(workers * threads)}
+                self._environment = {k: os.environ.get(k) for k in environ}
+                with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+                    self._cluster = LocalCluster(n_workers=workers, threads_per_worker=threads,
+                                                 processes=True, dashboard_address=":0",
+                                                 silence_logs=logging.ERROR)
+                self._restore_environment()
             finally:
                 if previous is not None:
                     signal.signal(signal.SIGINT, previous)
@@ -129,6 +140,23 @@ class DaskCluster:
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
+            self._restore_environment()
+
+    def _restore_environment(self) -> None:
+        for name, value in self._environment.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def _blas_environment(tasks_at_once: int) -> dict:
+    """BLAS threads of each local worker: the cores shared out among the tasks that run at
+    once (Dask's own default is 1, which leaves a core idle under one single-threaded worker;
+    the eigensolver's large products use two)."""
+    count = str(max(1, default_workers() // tasks_at_once))
+    return {name: count for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                     "MKL_NUM_THREADS")}
 
 
 def _has_dashboard() -> bool:

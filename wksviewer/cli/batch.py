@@ -21,7 +21,8 @@ import tempfile
 from pathlib import Path
 
 from ._cluster import DaskCluster, add_cluster_arguments, check_cluster_arguments, run_jobs
-from ._common import CommandError, TextProgress, add_spectrum_arguments
+from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
+                      check_spectrum_options)
 
 __all__ = ["register", "run"]
 
@@ -55,21 +56,15 @@ def register(sub) -> None:
 
 def _settings(args):
     from ..core.dataset import BatchSettings, check_kinds
-    from ..core.signatures import MARGIN
+    from ..core.signatures import MARGIN, MARGIN_RANGE
 
     try:
         kinds = check_kinds(args.kind)
     except ValueError as exc:
         raise CommandError(f"--kind: {exc}") from None
-    if args.k < 1:
-        raise CommandError(f"--k must be at least 1, got {args.k}")
-    if args.energies < 1:
-        raise CommandError(f"--energies must be at least 1, got {args.energies}")
-    if not args.variance > 0:
-        raise CommandError(f"--variance must be positive, got {args.variance}")
+    check_spectrum_options(args)
     margin = MARGIN if args.margin is None else args.margin
-    if not margin >= 0:
-        raise CommandError(f"--margin must be at least 0, got {margin}")
+    check_range("--margin", margin, *MARGIN_RANGE)
     check_cluster_arguments(args)
     return BatchSettings(args.k, kinds, args.energies, float(args.variance), float(margin),
                          args.laplacian, args.solver)
@@ -173,7 +168,7 @@ def run(args) -> int:
                 print(f"wksviewer: all {len(entries)} meshes failed; wrote {manifest_path}",
                       file=sys.stderr)
                 return 1
-            grid = set_grids([r.bounds for r in good], settings)
+            grid = set_grids([r.bounds for r in good], settings, entries[0].root)
             same_grid = grid.same_as(previous_grid)
             if not same_grid:
                 write_grid(grid_path, grid)

@@ -6,12 +6,15 @@
                    [--refs fps:100|random:1000|all] [--fps-space union|own|wks|hks|shks]
                    [--geodesic heat|graph|none]
                    [--plot curve.png] [--csv curve.csv]
+    wksviewer eval --pairs PAIRS.csv [the options above] [--cache DIR]
+                   [--workers N] [--threads-per-worker T] [--scheduler ADDRESS]
 """
 
 from __future__ import annotations
 
 from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
                       check_spectrum_options, load_spectra, output_path, write_output)
+from ._pairs import add_pairs_arguments, run_pairs
 
 __all__ = ["register", "run"]
 
@@ -25,8 +28,8 @@ def register(sub) -> None:
         "best matches) against 100·k/N_B, as in the paper's Fig. 8, and the Princeton protocol "
         "(share of best matches whose geodesic error / √area is at most a threshold, Kim et al. "
         "2011). Prints a summary table; --plot and --csv write the curves.")
-    p.add_argument("mesh_a", metavar="A", help="mesh with the reference points")
-    p.add_argument("mesh_b", metavar="B", help="mesh searched for matches")
+    p.add_argument("mesh_a", metavar="A", nargs="?", help="mesh with the reference points")
+    p.add_argument("mesh_b", metavar="B", nargs="?", help="mesh searched for matches")
     p.add_argument("--gt", default="identity", metavar="identity|FILE",
                    help="ground truth: 'identity' (vertex i ↔ vertex i; needs equal vertex "
                    "counts, the default) or a text file with one integer per line: line j is "
@@ -60,6 +63,7 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="CSV", help="write the curves as a table "
                    "(measure, descriptor, k, x, value)")
     add_spectrum_arguments(p)
+    add_pairs_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -87,6 +91,8 @@ def run(args) -> int:
     check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
     if refs.count > 10 ** 7:
         raise CommandError(f"--refs: at most 10000000 reference points, got {refs.count}")
+    if args.pairs or args.mesh_b is None:
+        return run_pairs(args, kinds, refs)
     inputs = [args.mesh_a, args.mesh_b, None if args.gt == "identity" else args.gt]
     plot = None
     if args.plot is not None:

@@ -29,7 +29,7 @@ import numpy as np
 from .descriptors import DESCRIPTOR_KINDS, compute_descriptors, descriptor_arrays
 from .files import write_atomic
 from .meshio import READ_FORMATS, load_mesh
-from .signatures import MARGIN, EnergyGrid, TimeGrid, energy_grid, time_grid
+from .signatures import MARGIN, SIGMA_STEPS, EnergyGrid, TimeGrid, energy_grid, time_grid
 from .spectrum import compute_spectrum
 
 __all__ = ["MeshEntry", "find_meshes", "ManifestRow", "MANIFEST_COLUMNS", "read_manifest",
@@ -62,6 +62,11 @@ class MeshEntry:
 
     path: Path
     relative: str
+
+    @property
+    def root(self) -> Path:
+        """The set's folder: what :attr:`relative` is relative to."""
+        return self.path.parents[len(Path(self.relative).parts) - 1]
 
 
 def _is_glob(text: str) -> bool:
@@ -142,7 +147,7 @@ class BatchSettings:
     k: int = 300
     kinds: tuple = ("wks",)
     n_energies: int = 100
-    variance: float = 7.0
+    sigma_steps: float = SIGMA_STEPS
     margin: float = MARGIN
     laplacian: str = "auto"
     solver: str = "auto"
@@ -176,12 +181,15 @@ class SetGrid:
     settings : BatchSettings
     meshes : int
         How many spectra the grid was made from.
+    root : str
+        The folder the set's meshes are named from (their manifest names are relative to it).
     """
 
     energy: EnergyGrid
     time: TimeGrid
     settings: BatchSettings
     meshes: int
+    root: str = ""
 
     def for_kind(self, kind: str) -> EnergyGrid | TimeGrid:
         return self.energy if kind == "wks" else self.time
@@ -207,7 +215,8 @@ class _Bounds:
         return np.array([self.first, self.last])
 
 
-def set_grids(bounds: Sequence[tuple[float, float]], settings: BatchSettings) -> SetGrid:
+def set_grids(bounds: Sequence[tuple[float, float]], settings: BatchSettings,
+              root: str = "") -> SetGrid:
     """The energy and time grids shared by every spectrum of a set.
 
     Parameters
@@ -217,13 +226,15 @@ def set_grids(bounds: Sequence[tuple[float, float]], settings: BatchSettings) ->
         manifest; the grids equal those :func:`~wksviewer.core.signatures.energy_grid` and
         :func:`~wksviewer.core.signatures.time_grid` make from the whole spectra.
     settings : BatchSettings
-        ``n_energies``, ``variance`` and ``margin`` shape the grids.
+        ``n_energies``, ``sigma_steps`` and ``margin`` shape the grids.
+    root : str
+        The set's folder (recorded, so that a batch output can be opened as a data set).
     """
     spectra = [_Bounds(float(a), float(b)) for a, b in bounds]
     energy = energy_grid(*spectra, n_energies=settings.n_energies,
-                         sigma_steps=settings.variance, margin=settings.margin)
+                         sigma_steps=settings.sigma_steps, margin=settings.margin)
     times = time_grid(*spectra, n_times=settings.n_energies)
-    return SetGrid(energy, times, settings, len(spectra))
+    return SetGrid(energy, times, settings, len(spectra), str(root))
 
 
 def write_grid(path: Path, grid: SetGrid) -> None:
@@ -231,9 +242,9 @@ def write_grid(path: Path, grid: SetGrid) -> None:
     e = grid.energy
     arrays = dict(energies=e.energies, sigma=np.float64(e.sigma), delta=np.float64(e.delta),
                   log_e1=np.float64(e.log_e1), log_en=np.float64(e.log_en),
-                  variance=np.float64(e.sigma_steps), margin=np.float64(e.margin),
+                  sigma_steps=np.float64(e.sigma_steps), margin=np.float64(e.margin),
                   times=grid.time.times, meshes=np.int64(grid.meshes),
-                  settings=np.str_(grid.settings.to_json()))
+                  settings=np.str_(grid.settings.to_json()), root=np.str_(grid.root))
     _write_atomically(Path(path), lambda out: np.savez(out, **arrays))
 
 
@@ -253,17 +264,18 @@ def read_grid(path) -> SetGrid:
             energies = np.array(data["energies"], np.float64)
             energy = EnergyGrid(energies, float(data["sigma"]), float(data["delta"]),
                                 float(data["log_e1"]), float(data["log_en"]),
-                                float(data["variance"]), float(data["margin"]))
+                                float(data["sigma_steps"]), float(data["margin"]))
             times = TimeGrid(np.array(data["times"], np.float64))
             settings = BatchSettings.from_json(str(data["settings"]))
             meshes = int(data["meshes"])
+            root = str(data["root"]) if "root" in data.files else ""
     except Exception as exc:  # noqa: BLE001 - any unreadable file is one message
         raise DatasetError(f"{path}: not a batch grid file ({exc})") from None
     if not (energies.ndim == 1 and energies.size and np.isfinite(energies).all()
             and times.times.ndim == 1 and times.times.size and (times.times > 0).all()
             and energy.sigma > 0):
         raise DatasetError(f"{path}: not a batch grid file (bad energies or times)")
-    return SetGrid(energy, times, settings, meshes)
+    return SetGrid(energy, times, settings, meshes, root)
 
 
 # --- the manifest ---------------------------------------------------------------------------
@@ -397,8 +409,8 @@ def spectrum_job(path: str, relative: str, settings: BatchSettings, cache) -> Ma
     """
     start = time.perf_counter()
     try:
-        digest = file_digest(Path(path))
         mesh = load_mesh(path)
+        digest = file_digest(Path(path))
         spectrum = compute_spectrum(mesh, settings.k, laplacian=settings.laplacian,
                                     solver=settings.solver, cache=cache)
     except Exception as exc:  # noqa: BLE001 - a failed mesh is a row, never a crash

@@ -116,13 +116,8 @@ _COLORS = {"wks": "#d62728", "hks": "#1f77b4", "shks": "#2ca02c"}
 def plot_evaluation(evaluation: Evaluation, path, title: Optional[str] = None) -> Path:
     """Save the hit-rate curve (Fig. 8) and, when computed, the geodesic error curve; returns
     the path written (:func:`plot_path`: ``.png`` added to a name without an extension)."""
-    # a bare Figure renders with Agg and leaves pyplot's (the app's) backend alone
-    from matplotlib.figure import Figure
-
     has_errors = any(not np.isnan(r.errors).all() for r in evaluation.results)
-    figure = Figure(figsize=(10.5 if has_errors else 6, 4.2), dpi=110)
-    axes = figure.subplots(1, 2 if has_errors else 1, squeeze=False)[0]
-    left = axes[0]
+    figure, left, right = curve_figure(has_errors)
     for result in evaluation.results:
         # the paper's protocol (own feature points) solid; the shared union, if any, dashed
         r = result.on_own_feature_points()
@@ -135,29 +130,53 @@ def plot_evaluation(evaluation: Evaluation, path, title: Optional[str] = None) -
             left.plot(percent, 100 * rates, color=_COLORS.get(r.kind), lw=1.0, ls="--",
                       label=f"{r.name} all {result.references.shape[0]} "
                             f"({100 * result.hit_rate(1.0):.0f}%)")
-    left.axvline(1.0, color="0.6", lw=0.8, ls=":")
-    left.set_xlim(0, evaluation.max_percent)
-    left.set_ylim(0, 100)
-    left.set_xlabel("100·k/N  (best k matches, % of the vertices of B)")
-    left.set_ylabel("hit rate (% of reference points)")
+    finish_hit_axes(left, evaluation.max_percent, "hit rate (% of reference points)")
     left.set_title(textwrap.fill(f"hit rate, references {evaluation.references}", 60),
                    fontsize=9)
-    left.grid(alpha=0.3)
-    left.legend(loc="lower right")
     if has_errors:
-        right = axes[1]
         for r in evaluation.results:
             right.plot(PRINCETON_THRESHOLDS, 100 * princeton_curve(r.errors),
                        color=_COLORS.get(r.kind), lw=1.8,
                        label=f"{r.name} ({100 * r.princeton():.0f}% at {PRINCETON_THRESHOLD:g})")
-        right.set_xlim(0, PRINCETON_THRESHOLDS[-1])
-        right.set_ylim(0, 100)
-        right.set_xlabel("geodesic error / √area")
-        right.set_ylabel("best matches within the error (%)")
-        right.set_title(f"Princeton protocol, geodesics: {evaluation.geodesic}", fontsize=10)
-        right.grid(alpha=0.3)
-        right.legend(loc="lower right")
-    figure.suptitle(title or f"{evaluation.name_a} → {evaluation.name_b}")
+        finish_princeton_axes(right, evaluation.geodesic, "best matches within the error (%)")
+    return save_figure(figure, path, title or f"{evaluation.name_a} → {evaluation.name_b}")
+
+
+def curve_figure(has_errors: bool):
+    """A figure for the curves: (figure, hit-rate axes, Princeton axes or None)."""
+    # a bare Figure renders with Agg and leaves pyplot's (the app's) backend alone
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(10.5 if has_errors else 6, 4.2), dpi=110)
+    axes = figure.subplots(1, 2 if has_errors else 1, squeeze=False)[0]
+    return figure, axes[0], axes[1] if has_errors else None
+
+
+def finish_hit_axes(axes, max_percent: float, ylabel: str) -> None:
+    """Limits, labels, grid and legend of a hit-rate plot (x = 100·k/N up to ``max_percent``)."""
+    axes.axvline(1.0, color="0.6", lw=0.8, ls=":")
+    axes.set_xlim(0, max_percent)
+    axes.set_ylim(0, 100)
+    axes.set_xlabel("100·k/N  (best k matches, % of the vertices of B)")
+    axes.set_ylabel(ylabel)
+    axes.grid(alpha=0.3)
+    axes.legend(loc="lower right")
+
+
+def finish_princeton_axes(axes, geodesic: str, ylabel: str) -> None:
+    """Limits, labels, title, grid and legend of a Princeton (geodesic error) plot."""
+    axes.set_xlim(0, PRINCETON_THRESHOLDS[-1])
+    axes.set_ylim(0, 100)
+    axes.set_xlabel("geodesic error / √area")
+    axes.set_ylabel(ylabel)
+    axes.set_title(f"Princeton protocol, geodesics: {geodesic}", fontsize=10)
+    axes.grid(alpha=0.3)
+    axes.legend(loc="lower right")
+
+
+def save_figure(figure, path, title: str) -> Path:
+    """Title, lay out and write ``figure`` atomically to :func:`plot_path` of ``path``."""
+    figure.suptitle(title)
     figure.tight_layout()
     path = plot_path(path)
     with atomic_write(path, "wb") as out:
