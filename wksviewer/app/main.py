@@ -31,7 +31,8 @@ def make_app():
 
 
 def run_app(paths: Sequence[str]) -> int:
-    """Open the main window on one or two mesh files (the demo when none), run the event loop.
+    """Open the main window on one or two mesh files (the demo when none) or on a folder (a data
+    set, in the Data set dock), run the event loop.
 
     Returns the exit status. A missing display is reported in one line, not a traceback.
     """
@@ -46,6 +47,9 @@ def run_app(paths: Sequence[str]) -> int:
     window = MainWindow()
     window.show()
     paths = [str(p) for p in paths]
+    if len(paths) == 1 and Path(paths[0]).is_dir():  # `wksviewer FOLDER`: a data set
+        window.open_dataset(paths[0])
+        return int(app.exec())
     if not paths:
         try:
             demo = demo_paths()

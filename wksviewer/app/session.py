@@ -31,6 +31,7 @@ from ..core import Descriptors, Mesh, Spectrum, best_matches, compute_descriptor
 from ..core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from ..core.correspondence import Correspondence, CorrespondenceError
 from ..core.distance import rank_of
+from ..core.signatures import MARGIN
 from ..core.perturb import Perturbation
 from .events import Event
 from .sources import FileSource, MeshSource
@@ -184,12 +185,14 @@ class PerturbedPair:
     truth: Correspondence
 
 
-def fast_descriptors(slots, parameters: Parameters) -> Descriptors:
+def fast_descriptors(slots, parameters: Parameters, grid=None) -> Descriptors:
     """The session's descriptors: :func:`~wksviewer.core.compute_descriptors` in float32 from
-    each slot's cached φ² (a σ change then costs one matrix product per mesh)."""
+    each slot's cached φ² (a σ change then costs one matrix product per mesh), on ``grid``
+    when given (a data set's) instead of the one the slots share."""
     p = parameters
     return compute_descriptors([s.spectrum for s in slots], p.kind, p.n_energies, p.variance,
-                               dtype=np.float32, squared=[s.squared32 for s in slots])
+                               dtype=np.float32, squared=[s.squared32 for s in slots],
+                               grid=grid)
 
 
 class Session:
@@ -244,6 +247,10 @@ class Session:
         self.match = None
         #: Whether the scene draws :attr:`match`'s lines.
         self.match_lines_visible = True
+        #: A data set's grid (core.dataset.SetGrid) and its meshes' hashes, or None (see
+        #: :meth:`set_dataset_grid`).
+        self.dataset_grid = None
+        self._dataset_members: frozenset = frozenset()
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
@@ -545,6 +552,26 @@ class Session:
     def kind_name(self) -> str:
         return DESCRIPTOR_NAMES[self.parameters.kind]
 
+    def set_dataset_grid(self, grid, members=()) -> None:
+        """Compare meshes of one data set on the set's grid (a
+        :class:`~wksviewer.core.dataset.SetGrid`, from a batch output): used while both slots
+        hold meshes whose content hashes are in ``members`` and N, M and σ are those the grid
+        was made with (:attr:`dataset_grid_in_use`); ``None`` forgets it."""
+        self.dataset_grid = grid
+        self._dataset_members = frozenset(members) if grid is not None else frozenset()
+        self._update_descriptors()
+
+    @property
+    def dataset_grid_in_use(self) -> bool:
+        """The descriptors are on the data set's grid rather than the pair's own."""
+        grid = self.dataset_grid
+        if grid is None or any(s.mesh is None or s.mesh.hash not in self._dataset_members
+                               for s in self.slots):
+            return False
+        p, made = self.parameters, grid.settings
+        return (p.n_eigenpairs, p.n_energies, p.variance, MARGIN) == \
+            (made.k, made.n_energies, made.sigma_steps, made.margin)
+
     def _update_descriptors(self) -> None:
         self._drop_match()
         ready = [i for i, s in enumerate(self.slots) if s.spectrum is not None]
@@ -554,7 +581,10 @@ class Session:
         self._columns = {}
         if ready:
             try:
-                descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters)
+                grid = self.dataset_grid.for_kind(self.parameters.kind) \
+                    if self.dataset_grid_in_use else None
+                descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters,
+                                               grid)
             except ValueError as exc:  # e.g. spectra that share no eigenvalue range
                 log.warning("descriptors not computed: %s", exc)
             else:

@@ -130,6 +130,9 @@ class MainWindow(QMainWindow):
                          tip="Open a mesh into the left viewport"),
             self._action("Open &B…", lambda: self.open_dialog(1), "Ctrl+Shift+O",
                          tip="Open a mesh into the right viewport")]
+        self.open_dataset_action = self._action(
+            "Open &data set…", lambda: self.open_dataset(None), "Ctrl+D",
+            tip="List the meshes of a folder or of a `wksviewer batch` output, to open pairs")
         self.reload_action = self._action("&Reload", self.reload, "F5",
                                           tip="Read both files again")
         self.swap_action = self._action("S&wap A and B", self.swap, "X")
@@ -156,6 +159,7 @@ class MainWindow(QMainWindow):
         file_menu = self.menu("&File")
         for action in self.open_actions:
             file_menu.addAction(action)
+        file_menu.addAction(self.open_dataset_action)
         self.recent_menu = file_menu.addMenu("Open &Recent")
         self.recent_menu.aboutToShow.connect(
             lambda: self.recent.fill(self.recent_menu, self.open_file))
@@ -333,6 +337,17 @@ class MainWindow(QMainWindow):
                                               MESH_FILTER)
         if path:
             self.open_file(slot, path)
+
+    def open_dataset(self, folder: Optional[str] = None) -> bool:
+        """List ``folder`` (asked for when None) in the Data set dock."""
+        dock = self.dock("datasets")
+        if dock is None:
+            self.show_error("this window has no Data set dock")
+            return False
+        if folder is None:
+            dock.open_dialog()
+            return dock.dataset is not None
+        return dock.open_folder(folder)
 
     def open_paths(self, paths) -> None:
         """Open one or two files into A (and B): what the command line does."""

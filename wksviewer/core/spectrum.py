@@ -21,8 +21,8 @@ from .laplacian import build_operators
 from .mesh import Mesh
 from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
 
-__all__ = ["Spectrum", "compute_spectrum", "eigenvalue_cluster", "log_eigenvalue_ratio",
-           "ClusterWarning", "ZERO_TOLERANCE", "DEGENERATE_RTOL"]
+__all__ = ["Spectrum", "compute_spectrum", "spectrum_cache_path", "eigenvalue_cluster",
+           "log_eigenvalue_ratio", "ClusterWarning", "ZERO_TOLERANCE", "DEGENERATE_RTOL"]
 
 #: Eigenvalues at or below this fraction of the largest computed one count as zero.
 ZERO_TOLERANCE = 1e-8
@@ -95,6 +95,14 @@ class Spectrum:
         return "; ".join(parts)
 
 
+def spectrum_cache_path(mesh_hash: str, k: int, laplacian: str = "auto", solver: str = "auto",
+                        cache: bool | str | Path = True) -> Path:
+    """Where :func:`compute_spectrum` keeps this spectrum (``cache`` as there, not False);
+    whether the file exists says whether the spectrum is cached."""
+    folder = cache_dir() if cache is True else Path(cache)
+    return folder / f"{cache_key(mesh_hash, k, laplacian, solver, ZERO_TOLERANCE)}.npz"
+
+
 def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solver: str = "auto",
                      cache: bool | str | Path = True, progress: Optional[ProgressFn] = None,
                      cancel: Optional[CancelFn] = None) -> Spectrum:
@@ -121,10 +129,9 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
         raise ValueError(f"k must be at least 1, got {k}")
     folder = None
     if cache:
-        folder = cache_dir() if cache is True else Path(cache)
+        path = spectrum_cache_path(mesh.hash, k, laplacian, solver, cache)
+        folder, key = path.parent, path.stem
         remove_stale_temporaries(folder)
-        key = cache_key(mesh.hash, k, laplacian, solver, ZERO_TOLERANCE)
-        path = folder / f"{key}.npz"
         cached = read_spectrum(path, key, mesh.hash, mesh.n_vertices)
         if cached is not None:
             if progress:

@@ -9,6 +9,7 @@ imports no other dock module (``tests/core/test_layers.py`` checks it).
 from __future__ import annotations
 
 from ._base import Dock, DockHost
+from .datasets import DatasetDock
 from .fields import FieldsDock
 from .match import MatchDock
 from .perturb import PerturbDock
@@ -18,10 +19,11 @@ from .spectrum import SpectrumDock
 from .steer import SteerDock
 
 __all__ = ["DOCKS", "VIEWER_DOCKS", "Dock", "DockHost", "SteerDock", "PickDock", "MatchDock",
-           "PerturbDock", "FieldsDock", "SignatureDock", "SpectrumDock"]
+           "PerturbDock", "FieldsDock", "SignatureDock", "SpectrumDock", "DatasetDock"]
 
 #: The viewer's own docks: what a window needs to be steered at all.
 VIEWER_DOCKS = (SteerDock, PickDock)
 
 #: Every dock of the main window, in the order it adds them (and lists them in View).
-DOCKS = (SteerDock, PickDock, MatchDock, PerturbDock, FieldsDock, SpectrumDock, SignatureDock)
+DOCKS = (SteerDock, PickDock, MatchDock, PerturbDock, FieldsDock, SpectrumDock, SignatureDock,
+         DatasetDock)
