@@ -34,7 +34,8 @@ DATA = next((folder / "shared" / "data" for folder in (ROOT.parent, ROOT.parent.
              if (folder / "shared" / "data").is_dir()), ROOT.parent / "shared" / "data")
 sys.path.insert(0, str(ROOT))
 
-from wksviewer.core.dataset import find_meshes, read_manifest  # noqa: E402
+from wksviewer.core.batch import read_manifest
+from wksviewer.core.dataset import find_meshes  # noqa: E402
 
 
 def _run(command, cache: Path) -> float:

@@ -23,7 +23,7 @@ import pytest
 
 from wksviewer.cli import main
 from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, load_mesh, time_grid
-from wksviewer.core.dataset import read_grid, read_manifest
+from wksviewer.core.batch import read_grid, read_manifest
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.shapes import bumpy_ellipsoid, torus
 

@@ -247,7 +247,7 @@ class Session:
         self.match = None
         #: Whether the scene draws :attr:`match`'s lines.
         self.match_lines_visible = True
-        #: A data set's grid (core.dataset.SetGrid) and its meshes' hashes, or None (see
+        #: A data set's grid (core.batch.SetGrid) and its meshes' hashes, or None (see
         #: :meth:`set_dataset_grid`).
         self.dataset_grid = None
         self._dataset_members: frozenset = frozenset()
@@ -554,7 +554,7 @@ class Session:
 
     def set_dataset_grid(self, grid, members=()) -> None:
         """Compare meshes of one data set on the set's grid (a
-        :class:`~wksviewer.core.dataset.SetGrid`, from a batch output): used while both slots
+        :class:`~wksviewer.core.batch.SetGrid`, from a batch output): used while both slots
         hold meshes whose content hashes are in ``members`` and N, M and σ are those the grid
         was made with (:attr:`dataset_grid_in_use`); ``None`` forgets it."""
         self.dataset_grid = grid

@@ -36,7 +36,7 @@ def add_pairs_arguments(p) -> None:
 def run_pairs(args, kinds, references) -> int:
     """``eval --pairs``, after ``eval`` checked its own options (``kinds``, ``references``)."""
     from ..core.cache import cache_dir
-    from ..core.dataset import BatchSettings, spectrum_job
+    from ..core.batch import BatchSettings, spectrum_job
     from ..core.evaluation import plot_path
     from ..core.evaluation.pairs import (PairResult, PairsError, pair_job, pairs_table,
                                          plot_mean_curves, read_pairs, write_pairs_csv)

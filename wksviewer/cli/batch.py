@@ -8,7 +8,7 @@
 
 Phase 1 computes every mesh's spectrum (one task each, into the content-hash keyed spectrum
 cache), phase 2 the set's one energy and time grid from all of them, phase 3 every mesh's
-descriptors on it (one task each). The files are described in :mod:`wksviewer.core.dataset`.
+descriptors on it (one task each). The files are described in :mod:`wksviewer.core.batch`.
 A rerun keeps what is done and valid (same file, same settings, same grid, outputs readable)
 unless ``--force``; a bad mesh is one failed row and a line on stderr, and the exit status is 1.
 """
@@ -55,7 +55,7 @@ def register(sub) -> None:
 
 
 def _settings(args):
-    from ..core.dataset import BatchSettings, check_kinds
+    from ..core.batch import BatchSettings, check_kinds
     from ..core.signatures import MARGIN, MARGIN_RANGE
 
     try:
@@ -92,10 +92,10 @@ def _refuse_inputs_as_outputs(entries, outputs) -> None:
 
 def run(args) -> int:
     from ..core.cache import cache_dir
-    from ..core.dataset import (GRID_NAME, MANIFEST_NAME, DatasetError, descriptor_job,
-                                file_digest, find_meshes, output_paths, outputs_valid,
-                                read_grid, read_manifest, set_grids, spectrum_job, write_grid,
-                                write_manifest)
+    from ..core.batch import (GRID_NAME, MANIFEST_NAME, descriptor_job, output_paths,
+                              outputs_valid, read_grid, read_manifest, set_grids, spectrum_job,
+                              write_grid, write_manifest)
+    from ..core.dataset import DatasetError, file_digest, find_meshes
 
     settings = _settings(args)
     try:
@@ -207,7 +207,7 @@ def run(args) -> int:
 def _failed_row(relative, exc, row=None):
     from dataclasses import replace
 
-    from ..core.dataset import ManifestRow
+    from ..core.batch import ManifestRow
 
     error = f"{relative}: " + " ".join(f"{type(exc).__name__}: {exc}".split())
     base = row if row is not None else ManifestRow(relative)

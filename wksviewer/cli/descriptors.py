@@ -73,7 +73,8 @@ def _save(path: Path, arrays: dict) -> None:
 def _batch_grid(args):
     """The grid of ``--grid`` for ``--kind``; a warning where the spectra's settings differ
     from the batch's (the descriptors then are not that batch's)."""
-    from ..core.dataset import DatasetError, read_grid
+    from ..core.batch import read_grid
+    from ..core.dataset import DatasetError
 
     try:
         batch = read_grid(args.grid)

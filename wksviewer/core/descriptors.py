@@ -145,7 +145,7 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
     grid : EnergyGrid or TimeGrid, optional
         Use this grid (an EnergyGrid for the WKS, a TimeGrid for the HKS) instead of the one
         the spectra share, for instance the grid of a whole data set
-        (:func:`wksviewer.core.dataset.set_grids`); ``n_energies``, ``sigma_steps`` and
+        (:func:`wksviewer.core.batch.set_grids`); ``n_energies``, ``sigma_steps`` and
         ``margin`` are then not used.
 
     Returns

@@ -10,7 +10,7 @@ pytest.importorskip("pytestqt")
 
 from wksviewer.cli import main  # noqa: E402
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh  # noqa: E402
-from wksviewer.core.dataset import read_grid  # noqa: E402
+from wksviewer.core.batch import read_grid  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.shapes import bumpy_ellipsoid  # noqa: E402
 

@@ -22,7 +22,8 @@ from qtpy.QtWidgets import (QAbstractItemView, QFileDialog, QHBoxLayout, QHeader
                             QLineEdit, QPushButton, QTableWidget, QTableWidgetItem, QVBoxLayout,
                             QWidget)
 
-from ...core.dataset import Dataset, DatasetError, open_dataset, read_items
+from ...core.catalog import Dataset, open_dataset, read_items
+from ...core.dataset import DatasetError
 from ..sources import FileSource
 from ..workers import JobKind, ThreadJob
 from ._base import Dock

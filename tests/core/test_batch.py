@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, time_grid, wks
-from wksviewer.core.dataset import (BatchSettings, DatasetError, ManifestRow, check_kinds,
-                                    descriptor_job, find_meshes, output_paths, outputs_valid,
-                                    read_grid, read_manifest, set_grids, spectrum_job,
-                                    write_grid, write_manifest)
+from wksviewer.core.batch import (BatchSettings, ManifestRow, check_kinds, descriptor_job,
+                                  output_paths, outputs_valid, read_grid, read_manifest,
+                                  set_grids, spectrum_job, write_grid, write_manifest)
+from wksviewer.core.dataset import DatasetError, find_meshes
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.shapes import bumpy_ellipsoid
 from wksviewer.core.signatures import TimeGrid
