@@ -187,7 +187,7 @@ def test_dense_map_follows_a_permutation(bumpy):
     assert (perm[mapped] == np.arange(mesh.n_vertices)).all()
 
 
-def test_match_pair_of_a_shuffled_copy_is_exact_and_judged_only_with_a_complete_truth():
+def test_match_pair_of_a_shuffled_copy_is_exact_and_judges_what_a_partial_truth_knows():
     from wksviewer.core.correspondence import Correspondence
     from wksviewer.core.matching import match_pair
 
@@ -201,10 +201,28 @@ def test_match_pair_of_a_shuffled_copy_is_exact_and_judged_only_with_a_complete_
                       truth=truth)
     assert len(pair.matching) == 15
     assert (inverse[pair.matching.source] == pair.matching.target).all()
-    assert np.allclose(pair.errors, 0)
+    assert np.allclose(pair.errors, 0) and pair.judged.all()
+    # the truth forgets the correspondents of three matched sources (and of one vertex that
+    # is no feature point): exactly those pairs go unjudged, the others keep their errors
+    forgotten = pair.matching.source[[0, 4, 9]]
     partial = perm.copy()
-    partial[0] = -1  # one vertex of A without a correspondent: the pairs are not judged
-    unjudged = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4,
-                          truth=Correspondence(partial, mesh.n_vertices))
-    assert unjudged.errors is None
-    assert (unjudged.matching.target == pair.matching.target).all()
+    partial[inverse[forgotten]] = -1
+    spare = np.setdiff1d(np.arange(mesh.n_vertices), pair.matching.source)[0]
+    partial[inverse[spare]] = -1
+    judged = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4,
+                        truth=Correspondence(partial, mesh.n_vertices))
+    assert (judged.matching.target == pair.matching.target).all()
+    expected = ~np.isin(judged.matching.source, forgotten)
+    assert (judged.judged == expected).all() and judged.judged.sum() == 12
+    assert np.isnan(judged.errors[~expected]).all()
+    assert np.allclose(judged.errors[expected], 0)
+    # a wrong partial truth (each known vertex of B given the source of the next one) is
+    # judged where it knows something, and the errors are not zero
+    shifted = np.where(partial >= 0, perm[(np.arange(perm.size) + 1) % perm.size], -1)
+    wrong = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4,
+                       truth=Correspondence(shifted, mesh.n_vertices))
+    known = wrong.judged
+    assert known.sum() >= 10 and (wrong.errors[known] > 0).all()
+    # without a ground truth nothing is judged
+    plain = match_pair(mesh, other, *d.values, "wks", d.delta, None, count=15, candidates=4)
+    assert plain.errors is None and not plain.judged.any()

@@ -237,19 +237,28 @@ def dense_map(geodesics_a: np.ndarray, geodesics_b: np.ndarray, chunk: int = 204
 
 @dataclass(frozen=True)
 class PairMatching:
-    """The greedy matching of a pair (what the Match dock draws) and, with a ground truth that
-    gives every vertex of A a correspondent, how far each pair is from it.
+    """The greedy matching of a pair (what the Match dock draws) and, with a ground truth, how
+    far each pair is from it.
 
     Attributes
     ----------
     matching : Matching
     errors : (m,) float64 or None
         Geodesic distance on B, divided by √area, from each matched vertex to the nearest true
-        correspondent of its source; None without a complete ground truth.
+        correspondent of its source; NaN for a pair whose source has no known correspondent
+        (a partial ground truth: holes, new topology, resampling); None without a ground truth.
     """
 
     matching: Matching
     errors: Optional[np.ndarray]
+
+    @property
+    def judged(self) -> np.ndarray:
+        """(m,) bool: the pairs whose source has a known correspondent (all False without a
+        ground truth)."""
+        if self.errors is None:
+            return np.zeros(len(self.matching), bool)
+        return ~np.isnan(self.errors)
 
 
 def match_pair(mesh_a: Mesh, mesh_b: Mesh, values_a: np.ndarray, values_b: np.ndarray,
@@ -258,7 +267,7 @@ def match_pair(mesh_a: Mesh, mesh_b: Mesh, values_a: np.ndarray, values_b: np.nd
                cancel: Optional[CancelFn] = None) -> PairMatching:
     """Feature points on both meshes (:func:`farthest_point_features`, on the vertices that
     faces use), heat-method geodesics between them at unit area, the greedy matching of
-    Sec. 3.4, and each pair's geodesic error when ``truth`` is complete on A.
+    Sec. 3.4, and the geodesic error of each pair whose source ``truth`` knows.
 
     Parameters
     ----------
@@ -272,8 +281,8 @@ def match_pair(mesh_a: Mesh, mesh_b: Mesh, values_a: np.ndarray, values_b: np.nd
     candidates : int
         k best feature points of B kept for each of A.
     truth : Correspondence, optional
-        The ground truth B → A; the pairs are judged only when every vertex of A has a
-        correspondent.
+        The ground truth B → A. A pair is judged when its vertex of A has at least one
+        correspondent on B; the others get a NaN error (:attr:`PairMatching.judged`).
     """
     report = sub_progress(progress, 0.0, 1.0)
     used_a, used_b = mesh_a.used_vertices, mesh_b.used_vertices
@@ -292,11 +301,14 @@ def match_pair(mesh_a: Mesh, mesh_b: Mesh, values_a: np.ndarray, values_b: np.nd
     matching = greedy_matching(values_a, values_b, features_a, features_b, geodesics_a,
                                geodesics_b, candidates, metric, delta, band, cancel)
     errors = None
-    if truth is not None and truth.has_target.all():
+    if truth is not None:
         report(0.9, "errors against the ground truth")
-        errors = np.array([min(solver_b.from_source(int(t), keep=False)[b]
-                               for t in truth.targets(int(a)))
-                           for a, b in zip(matching.source, matching.target)]) * scale_b
-        check_cancel(cancel)
+        errors = np.full(len(matching), np.nan)
+        for i, (a, b) in enumerate(zip(matching.source, matching.target)):
+            known = truth.targets(int(a))
+            if known.size:
+                errors[i] = min(solver_b.from_source(int(t), keep=False)[b]
+                                for t in known) * scale_b
+            check_cancel(cancel)
     report(1.0, "matched")
     return PairMatching(matching, errors)

@@ -122,3 +122,50 @@ def test_match_needs_two_meshes(qtbot, make_window, pair):
     qtbot.mouseClick(dock.match_button, Qt.LeftButton)
     assert window.last_error is not None and "two meshes" in window.last_error
     assert dock.result is None and not window.jobs
+
+
+@pytest.mark.gui
+def test_match_judges_a_topology_perturbed_pair_by_its_partial_ground_truth(qtbot, make_window):
+    """Perturb → topology → Make B from A → Match: the glued vertices of A have no counterpart,
+    so the truth is partial; the pairs it knows are judged, the rest counted (issue 16, 1)."""
+    from wksviewer.app.docks import VIEWER_DOCKS, MatchDock, PerturbDock
+    from wksviewer.app.sources import ShapeSource
+    from wksviewer.core.shapes import bent_tube
+
+    window = make_window(session=Session(Parameters(n_eigenpairs=30, n_matches=10)),
+                         docks=[*VIEWER_DOCKS, MatchDock, PerturbDock])
+    window.put_mesh(0, ShapeSource(bent_tube(30, 18)))
+    wait_ready(qtbot, window, slots=(0,))
+    perturb_dock = next(d for d in window.docks if d.objectName() == "perturb")
+    perturb_dock.kind_box.setCurrentIndex(perturb_dock.kind_box.findData("topology"))
+    perturb_dock.strength_box.setValue(3)
+    qtbot.mouseClick(perturb_dock.make_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: len(perturb_dock.history) == 1 and not window.jobs, timeout=60000)
+    truth = window.session.perturbation.truth
+    assert not truth.has_target.all()  # glued: some vertices of A have no counterpart
+    dock = next(d for d in window.docks if d.objectName() == "match")
+    dock.count_box.setValue(40)
+    qtbot.mouseClick(dock.match_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: dock.result is not None and not window.jobs, timeout=60000)
+    result = dock.result
+    text = dock.readout.text()
+    assert "no ground truth" not in text
+    known = truth.has_target[result.matching.source]
+    assert (result.judged == known).all() and known.sum() >= 30
+    assert f"of {int(known.sum())} within" in text and "hit rate at 1 %" in text
+    unjudged = int((~known).sum())
+    assert (f"{unjudged} of {len(result.matching)} not judged" in text) == (unjudged > 0)
+    # each judged error is the geodesic distance to the true correspondent (the core's own)
+    from wksviewer.core.geodesic import GeodesicSolver
+
+    mesh_b = window.session.slots[1].mesh
+    solver = GeodesicSolver(mesh_b, "heat")
+    for error, a, b in list(zip(result.errors, result.matching.source,
+                                result.matching.target))[:5]:
+        if np.isnan(error):
+            continue
+        expected = min(solver.from_source(int(t))[b] for t in truth.targets(int(a)))
+        assert np.isclose(error, expected / np.sqrt(mesh_b.area()))
+    # a line is colored only where it was judged
+    plain = (result.colors() == [90, 200, 250]).all(axis=1)
+    assert (plain == ~known).all()

@@ -6,7 +6,9 @@ greedy matching of :func:`wksviewer.core.matching.greedy_matching` with heat-met
 The pairs are drawn as lines from A's viewport to B's. When the ground truth is known (a
 correspondence file, or the vertex order of two meshes with equal vertex counts) each line is
 colored by the geodesic distance, at unit area, between the matched vertex and the true one:
-green within 0.05, orange within 0.15, red beyond. Without it the lines are one color. The
+green within 0.05, orange within 0.15, red beyond. A partial ground truth (holes, topology,
+resampling) judges the pairs whose vertex of A has a known counterpart and says how many it
+could not; those lines, and all of them without a ground truth, are one plain color. The
 readout also gives the pair's hit rate: the share of random reference vertices of A whose true
 correspondent is among the best 1 % of B's vertices (:func:`~wksviewer.core.evaluation.match_ranks`).
 
@@ -58,7 +60,8 @@ class MatchResult:
     matching : Matching
     errors : (m,) float64 or None
         Geodesic distance on B, divided by √area, from each matched vertex to the true
-        correspondent of its source; None without ground truth.
+        correspondent of its source; NaN where the source has none known (a partial ground
+        truth), None without ground truth.
     hit_rate : float or None
         Share of ``n_references`` random vertices of A whose true correspondent is among the
         best 1 % of B's vertices.
@@ -73,25 +76,43 @@ class MatchResult:
     n_references: int
     kind: str
 
-    def colors(self) -> np.ndarray:
-        """(m, 3) uint8 line colors (by error when known)."""
-        m = len(self.matching)
+    @property
+    def judged(self) -> np.ndarray:
+        """(m,) bool: the pairs the ground truth could judge (their vertex of A has a known
+        correspondent on B)."""
         if self.errors is None:
-            return np.tile(np.array(_PLAIN, np.uint8), (m, 1))
+            return np.zeros(len(self.matching), bool)
+        return ~np.isnan(self.errors)
+
+    def colors(self) -> np.ndarray:
+        """(m, 3) uint8 line colors: by error where it is known, one plain color elsewhere."""
+        m = len(self.matching)
         out = np.empty((m, 3), np.uint8)
-        out[:] = _RED
-        out[self.errors <= FAIR_ERROR] = _ORANGE
-        out[self.errors <= GOOD_ERROR] = _GREEN
+        out[:] = _PLAIN
+        if self.errors is None:
+            return out
+        judged = self.judged
+        errors = np.where(judged, self.errors, np.inf)
+        out[judged] = _RED
+        out[judged & (errors <= FAIR_ERROR)] = _ORANGE
+        out[judged & (errors <= GOOD_ERROR)] = _GREEN
         return out
 
     def describe(self) -> str:
         m = len(self.matching)
         parts = [f"{m} pairs matched ({self.kind.upper()})"]
         if self.errors is not None:
-            good = int(np.count_nonzero(self.errors <= GOOD_ERROR))
-            fair = int(np.count_nonzero(self.errors <= FAIR_ERROR))
-            parts.append(f"{good} of {m} within {GOOD_ERROR:g}·√area of the truth, {fair} within "
-                         f"{FAIR_ERROR:g}")
+            judged = self.judged
+            n = int(judged.sum())
+            errors = self.errors[judged]
+            good = int(np.count_nonzero(errors <= GOOD_ERROR))
+            fair = int(np.count_nonzero(errors <= FAIR_ERROR))
+            if n:
+                parts.append(f"{good} of {n} within {GOOD_ERROR:g}·√area of the truth, {fair} "
+                             f"within {FAIR_ERROR:g}")
+            if n < m:
+                parts.append(f"{m - n} of {m} not judged: their vertex of A has no known "
+                             "counterpart on B (blue lines)")
         else:
             parts.append("no ground truth: lines not judged")
         if self.hit_rate is not None:
@@ -123,7 +144,7 @@ def compute_matching(mesh_a, mesh_b, values_a, values_b, metric: str, delta: flo
     pair = match_pair(mesh_a, mesh_b, values_a, values_b, metric, delta, band, count,
                       candidates, truth, sub_progress(progress, 0.0, 0.85), cancel)
     hit, n_references = None, 0
-    if pair.errors is not None:
+    if truth is not None and truth.has_target.any():
         hit, n_references = random_hit_rate(values_a, values_b, truth, metric, delta, band,
                                             REFERENCE_COUNT, HIT_PERCENT, seed,
                                             usable_a=mesh_a.used_vertices,
