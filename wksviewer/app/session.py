@@ -205,7 +205,8 @@ class Session:
     ``spectrum_changed(slot)``
         A slot got its spectrum.
     ``descriptors_changed()``
-        :attr:`descriptors` and every slot's ``values32`` were recomputed.
+        :attr:`descriptors` and every slot's ``values32`` were recomputed (or could not be:
+        :attr:`descriptors_problem` says why).
     ``parameters_changed(names: frozenset)``
         :attr:`parameters` changed; ``names`` are the fields that did.
     ``pick_changed(pick or None)``
@@ -251,6 +252,10 @@ class Session:
         #: :meth:`set_dataset_grid`).
         self.dataset_grid = None
         self._dataset_members: frozenset = frozenset()
+        #: Why there are no descriptors although a spectrum is there (one line for the user,
+        #: e.g. two spectra that share no eigenvalue range), else None; set with every
+        #: ``descriptors_changed``.
+        self.descriptors_problem: Optional[str] = None
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
@@ -403,6 +408,19 @@ class Session:
         self.pick = Pick(int(slot), int(vertex))
         self.pick_changed.emit(self.pick)
         self._update_distances()
+
+    def not_ready_reason(self, slot: int) -> Optional[str]:
+        """Why a vertex of ``slot`` cannot be picked now, in words for the user (None when it
+        can): no mesh, no spectrum yet, or why the descriptors could not be computed."""
+        current = self.slots[slot]
+        name = SLOT_NAMES[slot]
+        if current.ready:
+            return None
+        if current.mesh is None:
+            return f"{name} holds no mesh"
+        if current.spectrum is None:
+            return f"{name} has no spectrum yet; the pick waits until it is computed"
+        return self.descriptors_problem or f"{name} has no descriptors"
 
     def clear_pick(self) -> None:
         self.pick = None
@@ -578,6 +596,7 @@ class Session:
         for current in self.slots:
             current.values32 = None
         self.descriptors = None
+        self.descriptors_problem = None
         self._columns = {}
         if ready:
             try:
@@ -586,8 +605,9 @@ class Session:
                 descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters,
                                                grid)
             except ValueError as exc:  # e.g. spectra that share no eigenvalue range
-                log.warning("descriptors not computed: %s", exc)
+                self.descriptors_problem = f"no descriptors: {exc}"
             else:
+                self.descriptors_problem = None
                 self.counts["descriptors"] += 1
                 self.descriptors = descriptors
                 self._columns = {slot: j for j, slot in enumerate(ready)}

@@ -72,6 +72,9 @@ class MainWindow(QMainWindow):
         self.recent = RecentFiles(self.settings)
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
+        #: The errors the open error dialog lists (all that came while it was open).
+        self.errors: list[str] = []
+        self._shown_problem: Optional[str] = None
         self._render_timer = QTimer(self, singleShot=True, interval=0)
         self._render_timer.timeout.connect(self._render_now)
         self._menus: dict[str, QMenu] = {}
@@ -266,26 +269,33 @@ class MainWindow(QMainWindow):
 
     def _on_descriptors_changed(self) -> None:
         self._update_titles()
+        problem = self.session.descriptors_problem
+        if problem is not None and problem != self._shown_problem:
+            self.show_error(problem)
+        self._shown_problem = problem
 
     def _on_parameters_changed(self, names) -> None:
         if "colormap" in names:
             self.scene.set_colormap(self.session.parameters.colormap)
         if "log_scale" in names:
-            self.scene.set_log_scale(self.session.parameters.log_scale)
-            self.scene.show_distances(self.session.distances)
+            self._show_distances()
         if "n_eigenpairs" in names:
             self._start_missing_spectra()
         self.request_render()
 
     def _on_distances_changed(self) -> None:
         s = self.session
-        self.scene.set_log_scale(s.parameters.log_scale)
-        metric = "eq. (11)" if s.parameters.kind == "wks" else "L2"
-        scale = "log scale" if s.parameters.log_scale else "linear"
-        self.scene.set_scalar_title(f"{s.kind_name} distance, {metric}\n{scale}")
-        self.scene.show_distances(s.distances)
+        self._show_distances()
         self.scene.show_pick(s.pick, s.matches, s.true_correspondent())
         self.request_render()
+
+    def _show_distances(self) -> None:
+        """The distances on both surfaces, on the session's color scale, with the caption
+        that names that scale (one place, so the caption never outlives its scale)."""
+        s = self.session
+        self.scene.set_log_scale(s.parameters.log_scale)
+        self.scene.set_scalar_title(distance_caption(s))
+        self.scene.show_distances(s.distances)
 
     def _on_match_changed(self) -> None:
         s = self.session
@@ -415,9 +425,25 @@ class MainWindow(QMainWindow):
                                     "eigenpairs)", slot=slot, parent=self)
         job.succeeded.connect(self._on_spectrum)
         job.failed.connect(self.show_error)
-        job.cancelled.connect(lambda name=mesh.name: self.show_message(
-            f"{name}: spectrum cancelled; Reload (F5) computes it again", 8000))
+        job.cancelled.connect(lambda mesh=mesh, k=k: self._on_spectrum_cancelled(mesh, k))
         return self.run_job(job)
+
+    def _on_spectrum_cancelled(self, mesh, k: int) -> None:
+        """A spectrum of ``k`` eigenpairs was cancelled. If N asks for more than the slots
+        have, N goes back to what is in use, so the N box never shows a value the descriptors
+        do not use (unless another job for this mesh replaced the cancelled one)."""
+        if any(job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
+               for job in self.jobs):
+            return
+        text = f"{mesh.name}: spectrum cancelled; Reload (F5) computes it again"
+        s = self.session
+        held = [slot.full_spectrum.k for slot in s.slots if slot.full_spectrum is not None]
+        if held and s.parameters.n_eigenpairs > max(held) and \
+                any(slot.mesh is not None and slot.mesh.hash == mesh.hash for slot in s.slots):
+            s.set_parameters(n_eigenpairs=max(held))
+        if held and k > s.parameters.n_eigenpairs:
+            text += f"; N is back to {s.parameters.n_eigenpairs}, the eigenpairs there are"
+        self.show_message(text, 8000)
 
     def _on_spectrum(self, spectrum) -> None:
         # by content, not by slot: the user may have swapped A and B meanwhile
@@ -501,10 +527,9 @@ class MainWindow(QMainWindow):
     # ================================================================ pick, errors, pictures
 
     def _on_scene_pick(self, slot: int, vertex: int) -> None:
-        current = self.session.slots[slot]
-        if not current.ready:
-            self.statusBar().showMessage(f"{SLOT_NAMES[slot]} has no spectrum yet; the pick "
-                                         "waits until it is computed", 5000)
+        reason = self.session.not_ready_reason(slot)
+        if reason is not None:
+            self.show_message(reason, 8000)
             return
         self.session.set_pick(slot, vertex)
 
@@ -518,15 +543,27 @@ class MainWindow(QMainWindow):
         return camera.GetPosition(), camera.GetFocalPoint(), camera.GetViewUp()
 
     def show_error(self, text: str) -> None:
-        """Plain words in the status bar and in a (non-blocking) dialog."""
+        """Plain words in the status bar and in a (non-blocking) dialog. Errors that come
+        while the dialog is open are added to it (two bad files on the command line: both),
+        never put in place of the first."""
         self.last_error = text
-        self.statusBar().showMessage(text, 15000)
-        if self.error_dialog is not None:
-            self.error_dialog.close()
-        box = QMessageBox(QMessageBox.Warning, "wksviewer", text, QMessageBox.Ok, self)
-        box.setWindowModality(Qt.WindowModal)
+        box = self.error_dialog
+        if box is None or not box.isVisible():
+            self.errors = []
+            box = QMessageBox(QMessageBox.Warning, "wksviewer", "", QMessageBox.Ok, self)
+            box.setWindowModality(Qt.WindowModal)
+            box.finished.connect(lambda _result: self.errors.clear())
+            self.error_dialog = box
+        if text not in self.errors:
+            self.errors.append(text)
+        if len(self.errors) == 1:
+            box.setText(text)
+            self.statusBar().showMessage(text, 15000)
+        else:
+            box.setText(f"{len(self.errors)} problems:\n\n" + "\n\n".join(self.errors))
+            self.statusBar().showMessage(f"{text} (and {len(self.errors) - 1} more: see the "
+                                         "dialog)", 15000)
         box.open()
-        self.error_dialog = box
 
     def grab_window(self) -> QImage:
         """The whole window as an image, with the 3D viewports painted in (a plain widget
@@ -599,6 +636,13 @@ class MainWindow(QMainWindow):
         self._render_timer.stop()
         self.viewports.close()
         super().closeEvent(event)
+
+
+def distance_caption(session) -> str:
+    """The colorbar's caption: which distance, and on which color scale."""
+    metric = "eq. (11)" if session.parameters.kind == "wks" else "L2"
+    scale = "log scale" if session.parameters.log_scale else "linear scale"
+    return f"{session.kind_name} distance, {metric}\n{scale}"
 
 
 def _escape(text: str) -> str:
