@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from ..conftest import K, core_descriptors, dock, steer, teaching_docks  # noqa: E402
+from ..conftest import K, core_descriptors, dock, settle, steer, teaching_docks  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -83,3 +83,32 @@ def test_fields_dock_behind_a_tab_catches_up_when_shown(window, qtbot, shapes):
     qtbot.waitUntil(lambda: not fields._stale, timeout=3000)
     core = core_descriptors(shapes, variance=4.0)
     np.testing.assert_allclose(fields.view.fields[0], core.values[0][:, 40], rtol=1e-4)
+
+
+def test_the_mode_box_names_the_descriptor_shown(window, qtbot):
+    """In HKS mode the field is HKS(·, t), and the box says so (issue 16, 5)."""
+    fields = dock(window, "teaching-fields")
+    assert fields.mode_box.itemText(0).startswith("Energy field: WKS")
+    window.session.set_parameters(kind="hks")
+    qtbot.waitUntil(lambda: fields.mode_box.itemText(0) == "Time field: HKS(·, t)",
+                    timeout=5000)
+    assert "log t" in fields.slider_label.text()
+    window.session.set_parameters(kind="wks")
+    qtbot.waitUntil(lambda: fields.mode_box.itemText(0).startswith("Energy field: WKS"),
+                    timeout=5000)
+
+
+def test_a_long_eigenfunction_readout_does_not_widen_the_dock(window, qtbot):
+    """The eigenfunction readout (λ of both meshes, a repeated-eigenvalue note) wraps; the
+    dock keeps its width, so the Signature dock beside it keeps its title (issue 16, 3)."""
+    fields = dock(window, "teaching-fields")
+    signature = dock(window, "teaching-signature")
+    settle(qtbot, window)
+    widths = fields.width(), signature.width()
+    fields.set_mode("eigenfunction")
+    fields.set_index(3)
+    settle(qtbot, window)
+    assert len(fields.slider_label.text()) > 100
+    assert (fields.width(), signature.width()) == widths
+    # the content asks for no more width than the dock has: nothing is cut or pushed
+    assert fields.widget().minimumSizeHint().width() <= fields.width()

@@ -169,3 +169,20 @@ def test_match_judges_a_topology_perturbed_pair_by_its_partial_ground_truth(qtbo
     # a line is colored only where it was judged
     plain = (result.colors() == [90, 200, 250]).all(axis=1)
     assert (plain == ~known).all()
+
+
+@pytest.mark.gui
+def test_the_readout_says_what_match_waits_for(qtbot, make_window, pair):
+    """Two meshes loaded is not "Load two meshes" (issue 16, 5)."""
+    window = _window(make_window)
+    dock = next(d for d in window.docks if d.objectName() == "match")
+    assert dock.readout.text() == "Open A and B, then Match."
+    window.open_file(0, str(pair["a"]))
+    wait_ready(qtbot, window, slots=(0,))
+    assert dock.readout.text() == "Open B, then Match."
+    window.open_file(1, str(pair["b"]))
+    qtbot.waitUntil(lambda: window.session.slots[1].mesh is not None, timeout=10000)
+    if window.session.slots[1].spectrum is None:
+        assert dock.readout.text() == "Waiting for the spectrum of B; then Match."
+    wait_ready(qtbot, window)
+    assert dock.readout.text() == "Ready: Match A → B."

@@ -157,8 +157,11 @@ def test_compare_and_step_through_strengths(qtbot, make_window, tube_file):
     assert np.all(np.diff([h.n_vertices for h in dock.history]) < 0)
     assert dock.table.rowCount() == 5
     assert [dock.table.item(row, 1).text() for row in range(5)] == ["1", "2", "3", "4", "5"]
-    # ◀ makes strength 4 again: B is that mesh, and the table keeps one row per strength
+    # ◀ steps to strength 4 (and starts nothing); Make makes it again: B is that mesh, and the
+    # table keeps one row per strength
     qtbot.mouseClick(dock.weaker_button, Qt.LeftButton)
+    assert dock.strength_box.value() == 4 and not window.jobs
+    qtbot.mouseClick(dock.make_button, Qt.LeftButton)
     qtbot.waitUntil(lambda: dock.lab.result.strength == 4 and window.session.slots[1].ready
                     and not window.jobs, timeout=60000)
     assert dock.strength_box.value() == 4
@@ -227,3 +230,21 @@ def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_wi
     # another B replaces the perturbed one: its ground truth goes with it
     session.set_mesh(1, load_mesh(tube_file))
     assert session.correspondence is None
+
+
+def test_quick_steps_move_the_strength_and_make_nothing(qtbot, make_window, tube_file):
+    """Two quick ▶ clicks used to make strength 4 and 5 and throw 4 away (issue 16, 6): now
+    they step the value, and Make B from A makes the one chosen."""
+    window, dock = _open(qtbot, make_window, tube_file)
+    dock.kind_box.setCurrentIndex(dock.kind_box.findData("noise"))
+    dock.strength_box.setValue(3)
+    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)
+    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)
+    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)  # 5 is the strongest
+    assert dock.strength_box.value() == 5
+    assert not window.jobs and window.session.slots[1].mesh is None
+    qtbot.mouseClick(dock.weaker_button, Qt.LeftButton)
+    assert dock.strength_box.value() == 4 and not window.jobs
+    qtbot.mouseClick(dock.make_button, Qt.LeftButton)
+    qtbot.waitUntil(lambda: len(dock.history) == 1 and not window.jobs, timeout=60000)
+    assert [h.strength for h in dock.history] == [4]

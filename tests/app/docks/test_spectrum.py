@@ -33,3 +33,21 @@ def test_spectrum_plot_shows_both_spectra(window, shapes):
     # removing B leaves A's spectrum and no ratio
     window.session.set_mesh(1, None)
     assert len(plot.drawing.eigenvalues) == 1 and plot.drawing.ratio is None
+
+
+def test_spectrum_dock_says_what_it_waits_for(window, qtbot, shapes):
+    """B loaded and A still computing is not "open a second mesh" (issue 16, 5)."""
+    spectrum_dock = dock(window, "teaching-spectrum")
+    spectrum_dock.raise_()
+    qtbot.waitUntil(lambda: not spectrum_dock.visibleRegion().isEmpty(), timeout=5000)
+    plot = spectrum_dock.plot
+
+    def said():
+        return " ".join(t.get_text() for ax in plot.axes for t in ax.texts)
+
+    assert "Waiting" not in said() and "second mesh" not in said()
+    window.session.set_mesh(0, shapes[0][0], None)  # A again, its spectrum not yet there
+    qtbot.waitUntil(lambda: "Waiting for the spectrum of A" in said(), timeout=5000)
+    assert "second mesh" not in said()
+    window.session.set_mesh(0, None)
+    qtbot.waitUntil(lambda: "second mesh" in said(), timeout=5000)

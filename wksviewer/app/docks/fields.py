@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 from qtpy.QtCore import Qt
-from qtpy.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from qtpy.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QSizePolicy, QVBoxLayout,
+                            QWidget)
 from superqt import QLabeledSlider
 from superqt.utils import qthrottled
 
@@ -17,9 +18,17 @@ from ..scene.field_view import FieldView
 from ..session import SLOT_NAMES
 from ._base import Dock
 
-__all__ = ["FieldsDock"]
+__all__ = ["FieldsDock", "energy_mode_text"]
 
 SLIDER_THROTTLE_MS = 40
+
+
+def energy_mode_text(kind: str) -> str:
+    """The mode box's first entry for descriptor ``kind``: the WKS's energy field or the
+    HKS's time field."""
+    if kind == "wks":
+        return "Energy field: WKS(·, e) (paper Fig. 2)"
+    return f"Time field: {DESCRIPTOR_NAMES[kind]}(·, t)"
 
 
 class FieldsDock(Dock):
@@ -40,11 +49,15 @@ class FieldsDock(Dock):
         layout.setSpacing(2)
         top = QHBoxLayout()
         self.mode_box = QComboBox(body)
-        self.mode_box.addItem("Energy field: WKS(·, e) (paper Fig. 2)", "energy")
+        self.mode_box.addItem(energy_mode_text(self.session.parameters.kind), "energy")
         self.mode_box.addItem("Eigenfunction φ_k", "eigenfunction")
         self.mode_box.currentIndexChanged.connect(lambda _: self.refresh())
         top.addWidget(self.mode_box)
         self.slider_label = QLabel(body)
+        # a long readout (the eigenfunctions' λ of both meshes) wraps instead of widening the
+        # dock, which would squeeze the docks beside it and clip their text
+        self.slider_label.setWordWrap(True)
+        self.slider_label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
         top.addWidget(self.slider_label, 1)
         layout.addLayout(top)
         self.view = FieldView(body)
@@ -109,6 +122,7 @@ class FieldsDock(Dock):
             return
         self._stale = False
         s = self.session
+        self.mode_box.setItemText(0, energy_mode_text(s.parameters.kind))
         self.view.set_meshes([c.mesh for c in s.slots], self.host.view_direction())
         if self.mode == "energy":
             self._show_energy()

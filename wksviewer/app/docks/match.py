@@ -189,7 +189,7 @@ class MatchDock(Dock):
         self.show_box.setChecked(True)
         self.show_box.toggled.connect(self.session.show_match_lines)
         layout.addWidget(self.show_box)
-        self.readout = QLabel("Load two meshes, then Match.", body)
+        self.readout = QLabel(body)
         self.readout.setWordWrap(True)
         layout.addWidget(self.readout)
         layout.addStretch(1)
@@ -201,7 +201,9 @@ class MatchDock(Dock):
                       self.session.slots_swapped, self.session.correspondence_changed):
             event.connect(self._cancel)
         self.session.match_changed.connect(self._show)
+        self._connect("mesh_changed", "descriptors_changed", slot=lambda *_: self._show_idle())
         self._shown = None
+        self._show_idle()
 
     # ---------------------------------------------------------------- actions
 
@@ -246,13 +248,33 @@ class MatchDock(Dock):
         if self.job is not None and self.job.running:
             self.job.cancel()
 
+    def idle_text(self) -> str:
+        """What the readout says while there is no match: what Match still needs, or that it
+        can run (again, after the pair or its descriptors changed)."""
+        s = self.session
+        missing = [name for name, slot in zip("AB", s.slots) if slot.mesh is None]
+        if missing:
+            return f"Open {' and '.join(missing)}, then Match."
+        waiting = [name for name, slot in zip("AB", s.slots) if slot.spectrum is None]
+        if waiting:
+            return (f"Waiting for the spectrum of {' and '.join(waiting)}; then Match.")
+        if s.descriptors is None:
+            return s.descriptors_problem or "No descriptors: Match cannot run."
+        if self._shown is not None:
+            return "The pair or its descriptors changed: Match again."
+        return "Ready: Match A → B."
+
+    def _show_idle(self) -> None:
+        if self.session.match is None and not (self.job is not None and self.job.running):
+            self.readout.setText(self.idle_text())
+
     def _show(self) -> None:
         result = self.session.match
         if result is not None:
             self.readout.setText(result.describe())
-        elif self._shown is not None:
-            self.readout.setText("The pair or its descriptors changed: Match again.")
-        self._shown = result
+        else:
+            self.readout.setText(self.idle_text())
+        self._shown = result if result is not None else self._shown
         self.show_box.blockSignals(True)
         self.show_box.setChecked(self.session.match_lines_visible)
         self.show_box.blockSignals(False)

@@ -6,8 +6,8 @@ Cancel in the status bar), puts the result into slot B, and keeps its ground-tru
 the map it shows, for the current pick, the true correspondent on the other mesh and its rank,
 and for the whole pair the hit rate within the best 1 % over random reference vertices
 (:func:`wksviewer.core.evaluation.match_ranks`, on the session's descriptors and band). ◀ and ▶
-step the strength and make B again; *Compare 1–5* makes all five in turn; every measured hit
-rate is kept in the table, so the strengths can be compared side by side.
+step the strength, *Make B from A* makes it; *Compare 1–5* makes all five in turn; every
+measured hit rate is kept in the table, so the strengths can be compared side by side.
 
 :class:`PerturbLab` is the bookkeeping (which slot holds the source, which the perturbed copy,
 the map between them) and has no Qt in it.
@@ -202,14 +202,14 @@ class PerturbDock(Dock):
         strength_row = QHBoxLayout()
         self.weaker_button = QToolButton(body)
         self.weaker_button.setText("◀")
-        self.weaker_button.setToolTip("Make B again one strength weaker")
+        self.weaker_button.setToolTip("One strength weaker (then Make B from A)")
         self.strength_box = QSpinBox(body)
         self.strength_box.setRange(STRENGTHS[0], STRENGTHS[-1])
         self.strength_box.setValue(3)
         self.strength_box.setToolTip("1 (mildest) to 5 (strongest)")
         self.stronger_button = QToolButton(body)
         self.stronger_button.setText("▶")
-        self.stronger_button.setToolTip("Make B again one strength stronger")
+        self.stronger_button.setToolTip("One strength stronger (then Make B from A)")
         strength_row.addWidget(self.weaker_button)
         strength_row.addWidget(self.strength_box, 1)
         strength_row.addWidget(self.stronger_button)
@@ -309,9 +309,9 @@ class PerturbDock(Dock):
         return job
 
     def step(self, direction: int) -> None:
-        """One strength weaker (−1) or stronger (+1), and make B again."""
-        level = min(max(self.strength_box.value() + direction, STRENGTHS[0]), STRENGTHS[-1])
-        self.make(level)
+        """One strength weaker (−1) or stronger (+1). Only the value moves: *Make B from A*
+        makes it, so quick clicks never start (and throw away) a B for every strength passed."""
+        self.strength_box.stepBy(direction)
 
     def open_dialog(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, "Open B (a perturbed copy of A)", "",

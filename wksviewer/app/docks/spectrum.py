@@ -12,7 +12,22 @@ from ..session import SLOT_NAMES
 from ._base import Dock
 from ._canvas import FigureWidget
 
-__all__ = ["SpectrumDock", "SpectrumPlot"]
+__all__ = ["SpectrumDock", "SpectrumPlot", "waiting_text"]
+
+
+def waiting_text(session) -> str | None:
+    """What the comparison of the two spectra waits for, in words (None: for nothing)."""
+    missing = [SLOT_NAMES[i] for i, slot in enumerate(session.slots) if slot.mesh is None]
+    computing = [SLOT_NAMES[i] for i, slot in enumerate(session.slots)
+                 if slot.mesh is not None and slot.spectrum is None]
+    if len(missing) == 2:
+        return "Open a mesh to see its spectrum."
+    if computing:
+        return (f"Waiting for the spectrum of {' and '.join(computing)} "
+                f"(or Reload, F5, if it was cancelled).")
+    if missing:
+        return "Open a second mesh to compare spectra."
+    return None
 
 
 class SpectrumPlot(FigureWidget):
@@ -32,9 +47,11 @@ class SpectrumPlot(FigureWidget):
     def axes(self) -> tuple:
         return self.ax_evals, self.ax_ratio, self.ax_wks, self.ax_heat
 
-    def draw_spectra(self, spectra_evals, names, energies, sigma, times) -> None:
+    def draw_spectra(self, spectra_evals, names, energies, sigma, times,
+                     waiting=None) -> None:
         """Draw (see :func:`~wksviewer.app.plots.spectrum.draw_spectrum`)."""
-        self.drawing = draw_spectrum(self.axes, spectra_evals, names, energies, sigma, times)
+        self.drawing = draw_spectrum(self.axes, spectra_evals, names, energies, sigma, times,
+                                     waiting)
         self.draw()
 
 
@@ -81,4 +98,4 @@ class SpectrumDock(Dock):
                 energies = grid.energies[band_samples(len(grid), None)]
                 sigma = grid.sigma
             times = time.times[band_samples(len(time), None, at_most=7)]
-        self.plot.draw_spectra(evals, names, energies, sigma, times)
+        self.plot.draw_spectra(evals, names, energies, sigma, times, waiting_text(s))

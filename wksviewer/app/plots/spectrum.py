@@ -72,7 +72,7 @@ def _rug(ax, values, color) -> None:
 
 
 def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str], energies,
-                  sigma: Optional[float], times) -> SpectrumDrawing:
+                  sigma: Optional[float], times, waiting: Optional[str] = None) -> SpectrumDrawing:
     """Draw the eigenvalues of each mesh and the two filter banks on ``axes`` (from
     :func:`spectrum_axes`).
 
@@ -83,6 +83,8 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
     energies : (F,) log energies of the WKS filters to draw, or None
     sigma : float or None, the filters' width (log-energy units)
     times : (T,) diffusion times of the HKS filters to draw, or None
+    waiting : str, optional
+        What the comparison of two spectra waits for (default: a second mesh).
     """
     ax_evals, ax_ratio, ax_wks, ax_heat = axes
     for ax in axes:
@@ -98,7 +100,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
     ax.set_ylabel("λ_k  (1/area)", fontsize=8)
     if not drawn.eigenvalues:
         for a in axes:
-            a.text(0.5, 0.5, "No spectrum yet.", ha="center", va="center",
+            a.text(0.5, 0.5, waiting or "No spectrum yet.", ha="center", va="center",
                    transform=a.transAxes, color="gray")
         return drawn
     for i, (values, name) in enumerate(zip(drawn.eigenvalues, names)):
@@ -125,7 +127,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
         ax.legend(fontsize=7, loc="upper right", framealpha=0.7)
         ax.grid(True, alpha=0.2)
     else:
-        ax.text(0.5, 0.5, "Open a second mesh to compare spectra.", ha="center",
+        ax.text(0.5, 0.5, waiting or "Open a second mesh to compare spectra.", ha="center",
                 va="center", transform=ax.transAxes, color="gray")
 
     first = min(float(v[0]) for v in drawn.eigenvalues)
