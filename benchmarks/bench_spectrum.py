@@ -107,7 +107,6 @@ def _peak_mib():
 def worker(shape, n_vertices, k, solver, out):
     """One timed solve in this process; writes evals/evecs to ``out`` and prints JSON."""
     from wksviewer.core.eigen import eigsh_lowest, fast_lowest
-    from wksviewer.core.eigen import fast as fast_eigensolver
 
     stiffness, mass = operators(shape, n_vertices)
     if solver == "fast":  # load the cached numba kernel outside the timed region
@@ -118,8 +117,7 @@ def worker(shape, n_vertices, k, solver, out):
     if solver == "fast":
         # without a cancel callback, as the app's solver process and the command line call
         # it (the app cancels by ending that process)
-        evals, evecs = fast_lowest(stiffness, mass, k)
-        certificate = fast_eigensolver.last_certificate
+        evals, evecs, certificate = fast_lowest(stiffness, mass, k, return_certificate=True)
         extra = {"basis": certificate.basis_size, "solves": certificate.solves,
                  "count": f"{certificate.count_below}/{certificate.returned_below}"}
     else:

@@ -12,10 +12,12 @@ import scipy.sparse.linalg as spla
 import trimesh
 from threadpoolctl import threadpool_limits
 
-from wksviewer.core.eigen import fast as fast_eigensolver
+from wksviewer.core.eigen import certificate as certificate_module
+from wksviewer.core.eigen import ordering, supernodal
 from wksviewer.core.eigen import (DENSE_LIMIT, CertificationWarning, SOLVERS,
                                          eigsh_lowest, solve_lowest)
-from wksviewer.core.eigen.fast import CertificationError, count_below, fast_lowest
+from wksviewer.core.eigen.certificate import CertificationError, count_below
+from wksviewer.core.eigen.fast import fast_lowest
 from wksviewer.core.progress import Cancelled
 from wksviewer.core.laplacian import cotan_laplacian, lumped_mass
 from wksviewer.core.mesh import mesh_from_arrays
@@ -127,10 +129,9 @@ def test_band_edge_inside_a_degenerate_cluster(sphere_problem, k):
     # k = 20 cuts the l = 4 cluster (indices 16 … 24) after 4 of its 9 pairs; k = 37 cuts the
     # l = 6 cluster (36 … 48) after one of 13, more than the guard band of 10 can hold
     stiffness, mass, reference = sphere_problem
-    evals, evecs = fast_lowest(stiffness, mass, k)
+    evals, evecs, certificate = fast_lowest(stiffness, mass, k, return_certificate=True)
     assert relative_difference(evals, reference[:k]).max() < 1e-8
     assert_eigenpairs(stiffness, mass, evals, evecs)
-    certificate = fast_eigensolver.last_certificate
     assert certificate.count_below == certificate.returned_below >= k
     assert reference[certificate.returned_below - 1] < certificate.count_shift
     assert reference[certificate.returned_below] > certificate.count_shift
@@ -179,7 +180,7 @@ def test_three_components_at_the_solver_and_through_compute_spectrum(tmp_path):
 @pytest.mark.parametrize("ordered", [False, True])
 def test_count_below_is_sylvesters_inertia(sphere_problem, ordered):
     stiffness, mass, reference = sphere_problem
-    order = fast_eigensolver.fill_reducing_order(stiffness) if ordered else None
+    order = ordering.fill_reducing_order(stiffness) if ordered else None
     assert (order is not None) == ordered
     for shift in (0.5 * (reference[15] + reference[16]), 0.5 * (reference[35] + reference[36]),
                   -1.0):
@@ -239,8 +240,8 @@ def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift, or
     # SuperLU's ordering and with nested dissection
     stiffness, mass = operators(*sphere(3))
     matrix = (stiffness - shift * sp.diags(mass)).tocsc()
-    order = fast_eigensolver.fill_reducing_order(stiffness) if ordered else None
-    factorization = fast_eigensolver._Factorization(matrix, order)
+    order = ordering.fill_reducing_order(stiffness) if ordered else None
+    factorization = supernodal.Factorization(matrix, order)
     assert factorization._supernodes is not None
     rhs = np.random.default_rng(1).standard_normal((matrix.shape[0], 21))
     ours = factorization.solve(rhs, None)
@@ -251,22 +252,22 @@ def test_block_solves_equal_superlu_for_definite_and_indefinite_shifts(shift, or
 def test_large_graphs_are_ordered_in_a_child_process_that_cancel_stops(monkeypatch):
     # METIS holds the GIL: with a cancel, large graphs go to a child Python (here all)
     stiffness, _ = operators(*sphere(3))
-    here = fast_eigensolver.fill_reducing_order(stiffness)
-    monkeypatch.setattr(fast_eigensolver, "ORDER_IN_CHILD_MIN", 0)
+    here = ordering.fill_reducing_order(stiffness)
+    monkeypatch.setattr(ordering, "ORDER_IN_CHILD_MIN", 0)
     started = []
-    popen = fast_eigensolver.subprocess.Popen
+    popen = ordering.subprocess.Popen
 
     def spy(*args, **kwargs):
         started.append(popen(*args, **kwargs))
         return started[-1]
 
-    monkeypatch.setattr(fast_eigensolver.subprocess, "Popen", spy)
-    there = fast_eigensolver.fill_reducing_order(stiffness, cancel=lambda: False)
+    monkeypatch.setattr(ordering.subprocess, "Popen", spy)
+    there = ordering.fill_reducing_order(stiffness, cancel=lambda: False)
     assert len(started) == 1 and started[0].returncode == 0
     assert np.array_equal(np.sort(there), np.arange(stiffness.shape[0]))
     assert np.array_equal(there, here)  # seeded: the same order
     with pytest.raises(Cancelled):
-        fast_eigensolver.fill_reducing_order(stiffness, cancel=lambda: True)
+        ordering.fill_reducing_order(stiffness, cancel=lambda: True)
     assert started[1].returncode is not None  # the child did not outlive the cancel
 
 
@@ -274,13 +275,13 @@ def test_large_graphs_are_ordered_in_a_child_process_that_cancel_stops(monkeypat
 def test_block_solves_on_two_cores_equal_superlu(monkeypatch, components):
     # the factor split into two independent subtrees and the top separator (small factors
     # are solved in one thread unless told otherwise)
-    monkeypatch.setattr(fast_eigensolver, "PARALLEL_SOLVE_MIN", 0)
+    monkeypatch.setattr(supernodal, "PARALLEL_SOLVE_MIN", 0)
     stiffness, mass = operators(*sphere(3))
     stiffness = sp.block_diag([stiffness] * components, format="csc")
     mass = np.tile(mass, components)
     matrix = (stiffness + 0.5 * sp.diags(mass)).tocsc()
-    factorization = fast_eigensolver._Factorization(
-        matrix, fast_eigensolver.fill_reducing_order(stiffness))
+    factorization = supernodal.Factorization(
+        matrix, ordering.fill_reducing_order(stiffness))
     if components == 1:  # (several components may interleave in the postorder: no split)
         assert factorization._split is not None
         middle, top = factorization._split
@@ -298,8 +299,8 @@ def test_block_solves_with_off_diagonal_pivots():
     blocks = [swap * rng.uniform(1, 2)] * 10 + [np.eye(3) * rng.uniform(1, 2, 3)[:, None]]
     dense = scipy.linalg.block_diag(*blocks)
     order = rng.permutation(dense.shape[0])
-    for factorization in (fast_eigensolver._Factorization(sp.csc_matrix(dense)),
-                          fast_eigensolver._Factorization(sp.csc_matrix(dense), order)):
+    for factorization in (supernodal.Factorization(sp.csc_matrix(dense)),
+                          supernodal.Factorization(sp.csc_matrix(dense), order)):
         rhs = rng.standard_normal((dense.shape[0], 5))
         assert np.abs(dense @ factorization.solve(rhs, None) - rhs).max() < 1e-12
 
@@ -314,18 +315,18 @@ def test_error_bounds_are_kato_temple_where_eigenvalues_are_apart():
     X[:, 4] /= np.linalg.norm(X[:, 4])
     X[:, 5] = np.eye(n)[:, 5] - 1e-3 * np.eye(n)[:, 4]
     X[:, 5] /= np.linalg.norm(X[:, 5])
-    rho, eta = fast_eigensolver._residuals(stiffness, mass, X)
-    bound = fast_eigensolver._error_bounds(rho, eta, 8.5)
+    rho, eta = certificate_module.residuals(stiffness, mass, X)
+    bound = certificate_module.error_bounds(rho, eta, 8.5)
     error = np.abs(rho - np.arange(1.0, 9.0))
     assert (error <= bound * (1 + 1e-9) + 1e-15).all()
     assert bound[4] < 1e-2 * eta[4]  # quadratic: η² / gap, not η
     # two overlapping intervals form a cluster: its residual norm (Σ η²)^½ over its gap to
     # the rest, or that norm itself where the gap is not larger
     eta2 = np.array([1e-8, 1e-8])
-    apart = fast_eigensolver._error_bounds(np.array([1.0, 1.0 + 1e-9, 3.0]),
+    apart = certificate_module.error_bounds(np.array([1.0, 1.0 + 1e-9, 3.0]),
                                            np.array([1e-8, 1e-8, 1e-8]), 4.0)
     np.testing.assert_allclose(apart[:2], 2e-16 / (3.0 - 1e-8 - (1.0 + 1e-9)), rtol=1e-6)
-    close = fast_eigensolver._error_bounds(np.array([1.0, 1.0 + 1e-9]), eta2,
+    close = certificate_module.error_bounds(np.array([1.0, 1.0 + 1e-9]), eta2,
                                            1.0 + 1.5e-8)
     np.testing.assert_allclose(close, np.sqrt(2) * 1e-8)
 
