@@ -13,7 +13,10 @@ import trimesh
 from threadpoolctl import threadpool_limits
 
 from wksviewer.core.eigen import certificate as certificate_module
-from wksviewer.core.eigen import ordering, supernodal
+from wksviewer.core.eigen import fast as fast_module
+from wksviewer.core.eigen import ordering, products, supernodal
+from wksviewer.core.eigen.orthogonalization import orthonormalize
+from wksviewer.core.eigen.products import BlockProduct
 from wksviewer.core.eigen import (DENSE_LIMIT, CertificationWarning, SOLVERS,
                                          eigsh_lowest, solve_lowest)
 from wksviewer.core.eigen.certificate import CertificationError, count_below
@@ -177,6 +180,52 @@ def test_three_components_at_the_solver_and_through_compute_spectrum(tmp_path):
     assert relative_difference(spectrum.evals, reference[3:k + 3]).max() < 1e-8
 
 
+def test_residual_estimates_equal_the_explicit_residuals(sphere_problem):
+    # a Krylov basis built as the solver builds it, stopped early so that most Ritz pairs
+    # have not converged: the estimate from one product with the next block is exact where
+    # they have not, and where they have both are below the basis's rounding
+    stiffness, mass, _ = sphere_problem
+    rng = np.random.default_rng(3)
+    shift = -2.0 * np.pi
+    shifted = (stiffness - shift * sp.diags(mass)).tocsc()
+    factorization = supernodal.Factorization(shifted)
+    n, b = stiffness.shape[0], 8
+    V = np.empty((n, 200), order="F")
+    T = np.zeros((200, 200))
+    V[:, :b], _, _ = orthonormalize(V, 0, rng.standard_normal((n, b)), mass)
+    m = b
+    while True:
+        W = factorization.solve(mass[:, None] * V[:, m - b:m], None)
+        Q, C, R = orthonormalize(V, m, W, mass, recent=2 * b)
+        T[:m, m - b:m] = C
+        if m == 104:
+            break  # Q, R: the next block, OP V = V T + Q R E_lastᵀ
+        V[:, m:m + b], T[m:m + b, m - b:m] = Q, R
+        m += b
+    theta, Y = scipy.linalg.eigh(0.5 * (T[:m, :m] + T[:m, :m].T))
+    theta, Y = theta[::-1][:40], Y[:, ::-1][:, :40]
+    estimate = fast_module.ritz_residuals(BlockProduct(shifted), mass, Q, R, Y[m - b:m], theta)
+    ritz = shift + 1.0 / theta
+    X = V[:, :m] @ Y
+    explicit = stiffness @ X - (mass[:, None] * X) * ritz
+    explicit = np.sqrt((explicit ** 2 / mass[:, None]).sum(axis=0))
+    scale = np.maximum(ritz, 1e-3 * ritz[-1])
+    unconverged = explicit > 1e-8 * scale
+    assert 10 < unconverged.sum() < 40
+    assert np.allclose(estimate[unconverged], explicit[unconverged], rtol=1e-5)
+    assert (np.abs(estimate - explicit) <= 1e-5 * explicit + 1e-8 * scale).all()
+
+
+def test_block_product_equals_scipy(monkeypatch):
+    stiffness, _ = operators(*sphere(4))
+    X = np.asfortranarray(np.random.default_rng(0).standard_normal((stiffness.shape[0], 24)))
+    for threshold in (0, 10 ** 12):  # two halves at once, and one thread
+        monkeypatch.setattr(products, "PARALLEL_PRODUCT_MIN", threshold)
+        product = BlockProduct(stiffness)
+        assert np.allclose(product @ X, stiffness @ X, rtol=1e-14, atol=1e-12)
+        assert np.allclose(product @ X[:, 3], stiffness @ X[:, 3], rtol=1e-14, atol=1e-12)
+
+
 @pytest.mark.parametrize("ordered", [False, True])
 def test_count_below_is_sylvesters_inertia(sphere_problem, ordered):
     stiffness, mass, reference = sphere_problem
@@ -200,13 +249,40 @@ def test_cancel_stops_it(sphere_problem):
     assert len(calls) == 4  # raised at the first check that said yes
 
 
-def test_progress_reports_the_share_of_pairs_found(sphere_problem):
+def test_progress_names_each_step_and_grows_with_the_basis(sphere_problem):
     stiffness, mass, _ = sphere_problem
     seen = []
-    fast_lowest(stiffness, mass, 30, progress=lambda fraction, message: seen.append(fraction))
-    assert seen[0] == 0.0 and seen[-1] == 1.0
-    assert all(0.0 <= f <= 1.0 for f in seen)
-    assert all(b >= a for a, b in zip(seen, seen[1:]))
+    fast_lowest(stiffness, mass, 30, progress=lambda fraction, message: seen.append(
+        (fraction, message)))
+    fractions = [fraction for fraction, _ in seen]
+    assert fractions[0] == 0.0 and fractions[-1] == 1.0
+    assert all(0.0 <= f <= 1.0 for f in fractions)
+    assert all(b >= a for a, b in zip(fractions, fractions[1:]))
+    messages = [message for _, message in seen]
+    # the ordering and the factorization are said before they start, and each block of the
+    # basis moves the bar before the first Rayleigh–Ritz step can say how many converged
+    assert "METIS" in messages[0] and "factorizing" in messages[1]
+    growing = [f for f, message in seen if "(0 of 30" in message]
+    assert len(growing) >= 3 and growing[-1] > growing[0]
+    assert any("counting the eigenvalues" in message for message in messages)
+
+
+def test_limited_to_one_thread_it_solves_in_one(sphere_problem, monkeypatch):
+    # two spectra at once, one thread each: the solver must not start its helper thread
+    stiffness, mass, reference = sphere_problem
+    monkeypatch.setattr(supernodal, "PARALLEL_SOLVE_MIN", 0)
+    monkeypatch.setattr(products, "PARALLEL_PRODUCT_MIN", 0)
+
+    def no_helper(first, second):
+        raise AssertionError("a second thread was used")
+
+    monkeypatch.setattr(supernodal, "in_parallel", no_helper)
+    monkeypatch.setattr(products, "in_parallel", no_helper)
+    with threadpool_limits(1):
+        evals, evecs = fast_lowest(stiffness, mass, 30)
+    assert relative_difference(evals, reference[:30]).max() < 1e-8
+    with pytest.raises(AssertionError, match="second thread"):
+        fast_lowest(stiffness, mass, 30)  # (the sphere's factor splits: two threads it is)
 
 
 def test_uncertified_result_raises(sphere_problem):

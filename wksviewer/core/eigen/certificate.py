@@ -25,8 +25,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..progress import CancelFn, check_cancel
+from .products import BlockProduct
 from .supernodal import superlu
-from .threads import cancellable
 
 __all__ = ["Certificate", "CertificationError", "CertificationWarning", "count_below",
            "certify", "residuals", "error_bounds", "gap_above", "TOLERANCE", "RESIDUAL_LIMIT"]
@@ -137,19 +137,22 @@ def residuals(stiffness, mass, X, chunk=64, cancel: Optional[CancelFn] = None):
     rho : (j,) Rayleigh quotients ``xᵀLx / xᵀMx``
     eta : (j,) ``‖Lx − ρMx‖_{M⁻¹} / ‖x‖_M``
     """
+    product = stiffness if isinstance(stiffness, BlockProduct) else BlockProduct(stiffness)
     j = X.shape[1]
     rho, eta = np.empty(j), np.empty(j)
+    inverse = 1.0 / mass
     for start in range(0, j, chunk):
         check_cancel(cancel)  # (1.3 s in all at 150k vertices, k = 300)
-        block = X[:, start:start + chunk]
-        LX = stiffness @ block
+        block = np.ascontiguousarray(X[:, start:start + chunk])
+        LX = product @ block
         MX = mass[:, None] * block
-        xmx = np.einsum("ij,ij->j", block, MX)
+        xmx = mass @ (block * block)
         r = np.einsum("ij,ij->j", block, LX) / xmx
-        Rm = LX - MX * r[None, :]
+        LX -= MX * r  # the residual, in place
+        LX *= LX
         sl = slice(start, start + block.shape[1])
         rho[sl] = r
-        eta[sl] = np.sqrt(np.einsum("ij,ij,i->j", Rm, Rm, 1.0 / mass) / xmx)
+        eta[sl] = np.sqrt((inverse @ LX) / xmx)
     return rho, eta
 
 
@@ -201,23 +204,27 @@ def gap_above(ritz: np.ndarray, k: int, converged: int) -> Optional[int]:
     return None
 
 
-def certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves, order):
-    """Explicit residuals, orthonormality and the inertia count for the lowest ``j`` pairs
-    (``order``: the fill-reducing order of the factorizations, or None).
+def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shift, count,
+            say=lambda message: None):
+    """Explicit residuals, orthonormality and the inertia count for the Ritz pairs ``V Y[:, :j]``
+    (``stiffness``: L, sparse or a :class:`~.products.BlockProduct` of it; ``count()``: the
+    number of eigenvalues below ``count_shift``, by Sylvester's law;
+    ``say(message)``: what it is doing, for a progress report).
 
     Returns ``(evals, evecs, Certificate)`` or a string saying what failed.
     """
     check_cancel(cancel)
-    # the count first, from the Ritz values: its factorization then never coexists with X
-    # (at 150k vertices that peak was 3 GiB)
-    count_shift = 0.5 * (ritz[j - 1] + ritz[j])
-    below = cancellable(lambda: count_below(stiffness, mass, count_shift, rng, order), cancel)
+    say(f"certifying: counting the eigenvalues below {count_shift:.6g} (SuperLU)")
+    # the count first: a factorization it needs then never coexists with X (at 150k
+    # vertices that peak was 3 GiB)
+    below = count()
     if below != j:
         what = "missing" if below > j else "spurious"
         return (f"inertia counts {below} eigenvalues below {count_shift:.6g}, {j} were "
                 f"computed ({what})")
     # the products below take seconds at 150k vertices: in column chunks, so that a cancel
     # is honoured within about a tenth of that
+    say(f"certifying: residuals of {j} eigenpairs")
     X = np.empty((V.shape[0], j), order="F")  # see orthogonalization.subtract_product
     for start in range(0, j, 64):
         check_cancel(cancel)
@@ -255,4 +262,4 @@ def certify(stiffness, mass, V, m, Y, ritz, k, j, tolerance, rng, cancel, solves
         return f"eigenvalue error bound {error:.1e} above {tolerance:.0e}"
     certificate = Certificate(float(count_shift), below, j, worst, orthogonality, m, solves,
                               error)
-    return rho[:k], np.ascontiguousarray(X[:, :k]), certificate
+    return rho[:k], X[:, :k], certificate

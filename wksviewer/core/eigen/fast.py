@@ -10,7 +10,9 @@ projected operator, and a certificate at the end. Its parts, one module each:
    block M-orthonormalized against it (:mod:`.orthogonalization`). This replaces ARPACK's
    level-2 re-orthogonalization of a 2k+1-vector basis by matrix–matrix products. The
    Gram–Schmidt coefficients are ``T = Vᵀ M OP V``; its largest eigenvalues θ give Ritz values
-   ``λ = σ₀ + 1/θ`` and cheap residual estimates from the Krylov relation.
+   ``λ = σ₀ + 1/θ``. Their residuals ``‖L x − λ M x‖_{M⁻¹}`` follow exactly (but for
+   rounding) from the Krylov relation and one product of ``L − σ₀M`` with the next block
+   (:func:`ritz_residuals`), so the iteration stops where the certificate will pass.
 3. :mod:`.certificate`: explicit residuals, M-orthonormality and an inertia count prove the
    result. Whatever cannot be certified raises :class:`CertificationError`;
    :func:`wksviewer.core.eigen.solve_lowest` then falls back to SciPy's ``eigsh`` with a
@@ -28,13 +30,15 @@ import scipy.sparse as sp
 
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
 from .certificate import (TOLERANCE, Certificate, CertificationError, CertificationWarning,
-                          certify, gap_above)
+                          certify, count_below, gap_above)
 from .ordering import fill_reducing_order
 from .orthogonalization import Sweeps, orthonormalize
+from .products import BlockProduct
 from .supernodal import Factorization
-from .threads import cancellable, serial_blas
+from .threads import blas_threads, cancellable
 
-__all__ = ["fast_lowest", "CertificationError", "CertificationWarning", "Certificate"]
+__all__ = ["fast_lowest", "ritz_residuals", "CertificationError", "CertificationWarning",
+           "Certificate"]
 
 
 def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
@@ -49,7 +53,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     mass : (n,) float, positive (the lumped mass matrix's diagonal)
     k : int, 0 < k < n
     progress : callable(fraction, message), optional
-        The fraction is the share of the k eigenpairs converged so far.
+        Up to 0.03 while the unknowns are ordered and ``L − σ₀M`` factorized, then the
+        larger of the basis's growth towards its usual size and the share of the k
+        eigenpairs converged; the message names the step.
     cancel : callable() -> bool, optional
         Checked between groups of at most 64 linear solves and between basis blocks.
     block_size : int, optional
@@ -107,12 +113,20 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         # measured need: wanted + (2 … 3)·b·√wanted vectors
         max_basis = int(wanted + 3.5 * b * math.sqrt(wanted)) + 2 * b
     max_basis = max(1, min(int(max_basis), n))
+    expected = wanted + 2.5 * b * math.sqrt(wanted)  # the basis usually needed (measured)
 
+    # the steps before the Krylov basis grows are single calls into METIS and SuperLU (about
+    # 1 and 2 s at 150k vertices): said before each starts
     check_cancel(cancel)
-    progress(0.0, "factorizing L - σM")
+    progress(0.0, f"ordering {n} unknowns (METIS)")
     order = cancellable(lambda: fill_reducing_order(stiffness, cancel), cancel)
-    factorization = cancellable(
-        lambda: Factorization((stiffness - shift * sp.diags(mass)).tocsc(), order), cancel)
+    progress(0.01, "factorizing L - σM (SuperLU)")
+    shifted = (stiffness - shift * sp.diags(mass)).tocsc()
+    # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
+    parallel = blas_threads() > 1
+    factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
+    progress(0.03, "block Krylov: starting")
+    shifted = BlockProduct(shifted, parallel)  # for the residual estimates
 
     V = np.empty((n, max_basis), order="F")
     T = np.zeros((max_basis, max_basis))
@@ -123,9 +137,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     estimate_tolerance = tolerance
     failures = []
     converged = 0
-    shown = 0.0  # progress never goes back, even when a failed certificate asks for more
+    shown = 0.03  # progress never goes back, even when a failed certificate asks for more
     next_check = min(wanted + b, max_basis)
-    previous = None  # (m, log estimate of the last wanted pair) at the previous check
+    previous = None  # (m, pairs converged) at the previous Rayleigh–Ritz step
     while True:
         check_cancel(cancel)
         block = V[:, m - last:m]
@@ -140,36 +154,47 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
             extra = min(b - Q.shape[1], room - Q.shape[1])
             V[:, m:m + Q.shape[1]] = Q
             filler, _, _ = orthonormalize(V, m + Q.shape[1], rng.standard_normal((n, extra)),
-                                           mass)
+                                        mass)
             Q = np.hstack([Q, filler])
             R = np.vstack([R, np.zeros((filler.shape[1], R.shape[1]))])
         full = m + Q.shape[1] > max_basis or Q.shape[1] == 0
+        # until the Ritz values say how many pairs converged, the basis's growth towards its
+        # usual size (about wanted + 2.5 b √wanted) is the progress
+        shown = max(shown, 0.03 + 0.5 * min(1.0, m / expected))
+        progress(shown, f"block Krylov: basis {m} ({min(converged, k)} of {k} eigenpairs "
+                        "converged)")
 
-        # Rayleigh–Ritz on T = Vᵀ M OP V; residual estimate from OP V = V T + Q R E_lastᵀ.
-        # The m×m eigenproblem costs about as much as a block of solves, so it is solved
-        # where the convergence of the last wanted pair, extrapolated, says it is worth it.
+        # Rayleigh–Ritz on T = Vᵀ M OP V, where the rate at which pairs converge says it is
+        # worth its m×m eigenproblem (see next_check below)
         if m >= next_check or full:
             nw = min(wanted, m)
             Tm = T[:m, :m]
-            Tm = 0.5 * (Tm + Tm.T)
-            with serial_blas():
-                theta, Y = scipy.linalg.eigh(Tm, subset_by_index=[m - nw, m - 1],
-                                             overwrite_a=True, check_finite=False)
-            theta, Y = theta[::-1], Y[:, ::-1]
-            estimate = np.linalg.norm(R @ Y[m - last:m, :], axis=0) / np.abs(theta)
+            # all of T by divide and conquer on both threads: faster than the subset (MRRR) in
+            # one or two (measured at m = 960: 109 against 159–179 ms)
+            theta, Y = scipy.linalg.eigh(0.5 * (Tm + Tm.T), overwrite_a=True, check_finite=False,
+                                         driver="evd")
+            theta, Y = theta[::-1][:nw], Y[:, ::-1][:, :nw]
             ritz = shift + 1.0 / theta
-            good = estimate <= estimate_tolerance
+            residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
+            residual /= np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())  # (zero modes)
+            good = residual <= estimate_tolerance
             converged = int(np.argmin(good)) if not good.all() else nw
-            shown = max(shown, 0.95 * min(converged, k) / k)
-            progress(shown,
-                     f"block Krylov: {min(converged, k)} of {k} eigenpairs converged "
-                     f"(basis {m})")
+            shown = max(shown, 0.03 + 0.92 * min(converged, k) / k)
+            progress(shown, f"block Krylov: basis {m} ({min(converged, k)} of {k} eigenpairs "
+                            "converged)")
             edge = gap_above(ritz, k, converged)
             if edge is None and converged == nw and wanted < n - 1:
                 wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
             if edge is not None:
-                result = certify(stiffness, mass, V, m, Y, ritz, k, edge, tolerance, rng,
-                                  cancel, solves, order)
+                count_shift = 0.5 * (ritz[edge - 1] + ritz[edge])
+
+                def count():
+                    return cancellable(lambda: count_below(stiffness, mass, count_shift, rng,
+                                                           order), cancel)
+
+                result = certify(BlockProduct(stiffness, parallel), mass, V, m, Y, k, edge,
+                                 tolerance, cancel, solves, count_shift, count,
+                                 lambda message: progress(shown, message))
                 if isinstance(result, str):
                     failures.append(result)
                     # the estimate was optimistic: ask it for more and keep building
@@ -182,13 +207,15 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                     if return_certificate:
                         return evals, evecs, certificate
                     return evals, evecs
-            # the certificate needs pairs up to k + 1 (a gap above the k-th), not the guard
-            tail = math.log(max(estimate[min(k, nw - 1)], 1e-300))
-            step = max(b, m // 8)
-            if previous is not None and tail < previous[1] and edge is None:
-                rate = (previous[1] - tail) / (m - previous[0])
-                step = int(np.clip((tail - math.log(estimate_tolerance)) / rate, b, m // 4))
-            previous = (m, tail)
+            # the next Rayleigh–Ritz step where the pairs up to k + 1 (a gap above the k-th)
+            # should have converged, by the rate at which pairs converged since the last one
+            # (at first by the usual basis size), aiming a little short: a step costs about
+            # as much as two blocks, and a block too many about as much as half a step
+            remaining = expected - m
+            if previous is not None and converged > previous[1]:
+                remaining = (k + 1 - converged) * (m - previous[0]) / (converged - previous[1])
+            previous = (m, converged)
+            step = int(np.clip(0.9 * remaining, b, max(b, m // 2)))
             next_check = m + step if edge is None else m + b
 
         if full:
@@ -200,3 +227,17 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         V[:, m:m + last] = Q
         T[m:m + last, m - R.shape[1]:m] = R
         m += last
+
+
+def ritz_residuals(shifted, mass: np.ndarray, Q: np.ndarray, R: np.ndarray,
+                   Y_last: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """``‖L x − λ M x‖_{M⁻¹}`` of the Ritz pairs ``(λ = σ₀ + 1/θ, x = V y)`` of a Krylov basis
+    with ``OP V = V T + Q R E_lastᵀ`` (``Q`` the next block, ``Y_last`` the rows of the y for
+    the newest block), exactly but for rounding, from one product of ``L − σ₀M``
+    (``shifted``) with Q: ``OP x = θ x + Q s`` with ``s = R E_lastᵀ y`` gives
+    ``L x − λ M x = −(L − σ₀M) Q s / θ``.
+    """
+    Z = shifted @ Q
+    gram = Z.T @ (Z / mass[:, None])
+    s = R @ Y_last
+    return np.sqrt(np.maximum(np.einsum("ij,ij->j", s, gram @ s), 0.0)) / np.abs(theta)

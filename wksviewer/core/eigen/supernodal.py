@@ -201,8 +201,11 @@ class Factorization:
     """``(L − σM)⁻¹`` applied to blocks, from SuperLU's factors (of ``matrix[order][:, order]``
     with an ``order``)."""
 
-    def __init__(self, matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
+    def __init__(self, matrix: sp.csc_matrix, order: Optional[np.ndarray] = None,
+                 parallel: bool = True):
         lu = superlu(matrix, order)
+        #: solve the two independent halves at once (where the factor splits)
+        self.parallel = parallel
         self.n = matrix.shape[0]
         self._order = order
         self._supernodes = None
@@ -265,7 +268,7 @@ class Factorization:
         y[row_perm] = rhs
         structure = (starts, offsets, row_offsets, rows)
         with serial_blas():
-            if self._split is None:
+            if self._split is None or not self.parallel:
                 _forward_kernel(*structure, lower, y, 0, count, n, np.empty((0, b)), 4)
                 _backward_kernel(*structure, upper, diagonal, y, 0, count, 4)
             else:

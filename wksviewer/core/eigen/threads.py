@@ -15,6 +15,20 @@ from ..progress import CancelFn, check_cancel
 _controller = None
 
 
+def _blas():
+    global _controller
+    if _controller is None:
+        _controller = ThreadpoolController()
+    return _controller
+
+
+def blas_threads() -> int:
+    """The BLAS thread count now (a caller may have limited it with threadpoolctl): the solver
+    runs its own two-thread steps only where this is at least 2."""
+    counts = [pool["num_threads"] for pool in _blas().info() if pool["user_api"] == "blas"]
+    return min(counts) if counts else 1
+
+
 def serial_blas():
     """A context with one BLAS thread, for the many small dense operations.
 
@@ -23,10 +37,7 @@ def serial_blas():
     threads that wait for each other on tiny products lose their time slices. Large
     products (the basis against a block) keep the default thread count.
     """
-    global _controller
-    if _controller is None:
-        _controller = ThreadpoolController()
-    return _controller.limit(limits=1, user_api="blas")
+    return _blas().limit(limits=1, user_api="blas")
 
 
 _helper = None
