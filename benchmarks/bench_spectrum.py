@@ -1,16 +1,27 @@
-"""Fast certified eigensolver against SciPy's plain shift-invert eigsh, measured in the same run.
+"""The fast certified eigensolver against two baselines, measured in the same run.
 
 For each mesh (a closed bumpy torus, the same torus cut open so that it has boundary, three
-disjoint tori) of about 5k, 20k, 50k and 150k vertices and each k, both solvers run in their
-own subprocess (so that peak RSS, which includes BLAS and SuperLU buffers, is per run) on the
-unit-area cotangent Laplacian. The table gives wall times, their ratio, peak RSS, the largest
-relative eigenvalue difference, the largest relative residual ‖Lφ − λMφ‖/(λ‖Mφ‖) and
-‖φᵀMφ − I‖∞ of each. Zero modes (one per component) enter the relative measures on the scale
-of 1e-3·λ_max, as in the solver's own certificate.
+disjoint tori) of about 5k, 20k, 50k and 150k vertices and each k, three solvers run, each in
+its own subprocess (so that peak memory, which includes BLAS and SuperLU buffers, is per run),
+on the unit-area cotangent Laplacian:
+
+- ``fast``: the project's certified solver, as the app's solver process calls it;
+- ``eigsh``: the project's reference, SciPy's shift-invert ``eigsh`` at σ = −2π/area with a fixed
+  starting vector (:func:`wksviewer.core.eigen.eigsh_lowest`);
+- ``plain``: the call most users write, ``eigsh(L, k, M, sigma=-1e-5, which="LM")``, in a
+  process that never imports wksviewer (so without the thread and memory settings
+  ``import wksviewer`` makes), on L and M saved by the parent.
+
+The table gives wall times, the two ratios (baseline / fast), peak memory, the largest relative
+eigenvalue difference from the ``eigsh`` reference, the largest relative residual
+‖Lφ − λMφ‖/(λ‖Mφ‖) and ‖φᵀMφ − I‖∞. Zero modes (one per component) enter the relative measures
+on the scale of 1e-3·λ_max, as in the solver's own certificate.
 
     python benchmarks/bench_spectrum.py --sizes 5k,20k --k 300 --shapes closed
-    python benchmarks/bench_spectrum.py                 # everything (eigsh at 150k is slow)
-    python benchmarks/bench_spectrum.py --no-eigsh      # fast solver only
+    python benchmarks/bench_spectrum.py            # everything (the baselines at 150k are slow)
+    python benchmarks/bench_spectrum.py --baselines none   # fast solver only
+    python benchmarks/bench_spectrum.py --root /path/to/other/checkout   # time its fast solver
+    python benchmarks/bench_spectrum.py --pair --sizes 50k --k 300   # two spectra: in turn, at once
 """
 
 from __future__ import annotations
@@ -26,6 +37,40 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+
+if __name__ == "__main__" and sys.argv[1:2] == ["--plain-worker"]:
+    # the user's call: numpy and scipy only, imported before anything of the project
+    import numpy as np
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import eigsh
+
+    def _plain(operators_file, k, out):
+        data = np.load(operators_file)
+        stiffness = sp.csc_matrix((data["data"], data["indices"], data["indptr"]),
+                                  shape=tuple(data["shape"]))
+        mass = sp.diags(data["mass"])
+        before = _vm_hwm()
+        start = time.perf_counter()
+        evals, evecs = eigsh(stiffness, k, mass, sigma=-1e-5, which="LM")
+        seconds = time.perf_counter() - start
+        order = np.argsort(evals)
+        np.save(out + ".evals.npy", evals[order])
+        np.save(out + ".evecs.npy", evecs[:, order])
+        print(json.dumps({"seconds": seconds, "peak_mib": _vm_hwm(), "before_mib": before,
+                          "n": int(stiffness.shape[0])}))
+
+    def _vm_hwm():
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+        return float("nan")
+
+    _plain(sys.argv[2], int(sys.argv[3]), sys.argv[4])
+    sys.exit(0)
+
+if "--root" in sys.argv[:-1]:  # time another checkout's solver (e.g. main before a change)
+    ROOT = Path(sys.argv[sys.argv.index("--root") + 1]).resolve()
 sys.path.insert(0, str(ROOT))
 import wksviewer  # noqa: E402,F401  before numpy: OpenBLAS's thread timeout, as in the app
 
@@ -104,36 +149,68 @@ def _peak_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _fast_solver():
+    """``solve(L, M, k) -> (evals, evecs, certificate)`` of the checkout at ROOT (its layout
+    before issue 12 included, for before/after runs)."""
+    import inspect
+
+    try:
+        from wksviewer.core.eigen import fast as module
+    except ImportError:  # before issue 12's layout (a before/after run with --root)
+        from wksviewer.core import fast_eigensolver as module
+    if "return_certificate" in inspect.signature(module.fast_lowest).parameters:
+        return lambda L, M, k: module.fast_lowest(L, M, k, return_certificate=True)
+
+    def solve(L, M, k):  # before the certificate was returned
+        evals, evecs = module.fast_lowest(L, M, k)
+        return evals, evecs, module.last_certificate
+
+    return solve
+
+
+def _reference_solver():
+    try:
+        from wksviewer.core.eigen import eigsh_lowest
+    except ImportError:  # before issue 12's layout
+        from wksviewer.core.eigensolvers import eigsh_lowest
+    return eigsh_lowest
+
+
 def worker(shape, n_vertices, k, solver, out):
     """One timed solve in this process; writes evals/evecs to ``out`` and prints JSON."""
-    from wksviewer.core.eigen import eigsh_lowest, fast_lowest
-
     stiffness, mass = operators(shape, n_vertices)
-    if solver == "fast":  # load the cached numba kernel outside the timed region
+    if solver == "fast":
+        solve = _fast_solver()
         small_l, small_m = operators("closed", 600)
-        fast_lowest(small_l, small_m, 5)
-    rss_before = _peak_mib() * 1024.0
+        solve(small_l, small_m, 5)  # load the cached numba kernels outside the timed region
+    else:
+        solve = _reference_solver()
+    rss_before = _peak_mib()
     start = time.perf_counter()
     if solver == "fast":
         # without a cancel callback, as the app's solver process and the command line call
         # it (the app cancels by ending that process)
-        evals, evecs, certificate = fast_lowest(stiffness, mass, k, return_certificate=True)
+        evals, evecs, certificate = solve(stiffness, mass, k)
         extra = {"basis": certificate.basis_size, "solves": certificate.solves,
                  "count": f"{certificate.count_below}/{certificate.returned_below}"}
     else:
-        evals, evecs = eigsh_lowest(stiffness, mass, k)
+        evals, evecs = solve(stiffness, mass, k)
         extra = {}
     seconds = time.perf_counter() - start
-    peak = _peak_mib() * 1024.0
     np.save(out + ".evals.npy", evals)
     np.save(out + ".evecs.npy", evecs)
-    print(json.dumps({"seconds": seconds, "peak_mib": peak / 1024.0,
-                      "before_mib": rss_before / 1024.0, "n": int(stiffness.shape[0]), **extra}))
+    print(json.dumps({"seconds": seconds, "peak_mib": _peak_mib(), "before_mib": rss_before,
+                      "n": int(stiffness.shape[0]), **extra}))
 
 
-def run_worker(shape, n_vertices, k, solver, folder, env):
+def run_worker(shape, n_vertices, k, solver, folder, env, operators_file=None):
+    """Run one solve in a fresh process; ``solver="plain"`` needs ``operators_file``."""
     out = os.path.join(folder, f"{shape}-{n_vertices}-{k}-{solver}")
-    command = [sys.executable, __file__, "--worker", shape, str(n_vertices), str(k), solver, out]
+    if solver == "plain":
+        command = [sys.executable, __file__, "--plain-worker", operators_file, str(k), out]
+    else:
+        command = [sys.executable, __file__, "--worker", shape, str(n_vertices), str(k), solver,
+                   out, "--root", str(ROOT)]
     done = subprocess.run(command, capture_output=True, text=True, env=env)
     if done.returncode != 0:
         raise RuntimeError(f"{solver} on {shape} {n_vertices} k={k} failed:\n{done.stderr}")
@@ -143,6 +220,12 @@ def run_worker(shape, n_vertices, k, solver, folder, env):
     os.unlink(out + ".evals.npy")
     os.unlink(out + ".evecs.npy")
     return result
+
+
+def save_operators(stiffness, mass, path):
+    """L (CSC) and the mass diagonal in one file for the plain worker."""
+    np.savez(path, data=stiffness.data, indices=stiffness.indices, indptr=stiffness.indptr,
+             shape=np.array(stiffness.shape), mass=mass)
 
 
 def quality(stiffness, mass, evals, evecs):
@@ -186,6 +269,86 @@ def machine_state():
     return lines
 
 
+def _child(channel, mesh, k, folder, threads):
+    """The app's solver process, optionally limited to ``threads`` BLAS threads (and then the
+    solver's own two-thread steps run in one)."""
+    from threadpoolctl import threadpool_limits
+
+    from wksviewer.app._spectrum_process import spectrum_child
+
+    if threads is None:
+        spectrum_child(channel, mesh, k, False, folder)
+    else:
+        with threadpool_limits(threads):
+            spectrum_child(channel, mesh, k, False, folder)
+
+
+def _spectra_in_processes(meshes, k, together, threads=None):
+    """Wall seconds until every mesh's spectrum is computed by the app's solver process
+    (:func:`wksviewer.app._spectrum_process.spectrum_child`, spawned as the app does), either
+    one after the other or all started at once; also each one's own seconds."""
+    import multiprocessing
+    import queue as queues
+
+    context = multiprocessing.get_context("spawn")
+
+    def start(mesh, folder):
+        channel = context.Queue()
+        process = context.Process(target=_child, args=(channel, mesh, k, folder, threads))
+        process.start()
+        return process, channel, time.perf_counter()
+
+    def finish(process, channel, started):
+        while True:
+            try:
+                message = channel.get(timeout=600)
+            except queues.Empty:
+                raise RuntimeError("the solver process did not answer") from None
+            if message[0] == "done":
+                break
+            if message[0] == "error":
+                raise RuntimeError(message[1])
+        seconds = time.perf_counter() - started
+        process.join()
+        return seconds
+
+    with tempfile.TemporaryDirectory(prefix="bench-pair-") as folder:
+        folders = []
+        for index in range(len(meshes)):
+            folders.append(os.path.join(folder, str(index)))
+            os.mkdir(folders[-1])
+        begin = time.perf_counter()
+        if together:
+            running = [start(mesh, f) for mesh, f in zip(meshes, folders)]
+            each = [finish(*job) for job in running]
+        else:
+            each = [finish(*start(mesh, f)) for mesh, f in zip(meshes, folders)]
+        return time.perf_counter() - begin, each
+
+
+#: the ways two spectra can share the two cores: (name, both at once, BLAS threads each)
+PAIR_MODES = (("in turn", False, None), ("at once", True, None),
+              ("at once, 1 thread each", True, 1))
+
+
+def pair_table(sizes, ks, repeat):
+    """Two meshes' spectra (a closed and a cut-open torus of the same size) in each of
+    PAIR_MODES, the order of the modes turned round in every other trial."""
+    from wksviewer.core.mesh import mesh_from_arrays
+
+    print(f"{'n':>7} {'k':>4} {'mode':<24} {'total s':>8}  each s (from its own start)")
+    for n_vertices in sizes:
+        meshes = [mesh_from_arrays(*make_mesh(shape, n_vertices), name=shape)
+                  for shape in ("closed", "boundary")]
+        for k in ks:
+            for trial in range(repeat):
+                modes = PAIR_MODES if trial % 2 == 0 else PAIR_MODES[::-1]
+                for name, together, threads in modes:
+                    total, each = _spectra_in_processes(meshes, k, together, threads)
+                    print(f"{n_vertices:>7} {k:>4} {name:<24} {total:>8.1f}  "
+                          + " ".join(f"{x:.1f}" for x in each), flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="5k,20k,50k,150k",
@@ -193,7 +356,14 @@ def main(argv=None):
     parser.add_argument("--k", default="100,300,500", help="comma list of k")
     parser.add_argument("--shapes", default=",".join(SHAPES), help="comma list of " +
                         ",".join(SHAPES))
-    parser.add_argument("--no-eigsh", action="store_true", help="skip the reference")
+    parser.add_argument("--baselines", default="eigsh,plain",
+                        help="comma list from eigsh,plain, or none")
+    parser.add_argument("--root", default=str(ROOT),
+                        help="the checkout whose solver is timed (default: this one)")
+    parser.add_argument("--pair", action="store_true",
+                        help="time two meshes' spectra in the app's solver processes, one after "
+                             "the other and both at once")
+    parser.add_argument("--repeat", type=int, default=2, help="trials per --pair row")
     parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -204,34 +374,69 @@ def main(argv=None):
     sizes = [SIZES.get(s, None) or int(s) for s in args.sizes.split(",")]
     ks = [int(k) for k in args.k.split(",")]
     shapes = args.shapes.split(",")
+    baselines = [] if args.baselines == "none" else args.baselines.split(",")
     for line in machine_state():
         print("#", line)
-    header = (f"{'shape':<10} {'n':>7} {'k':>4} {'fast s':>7} {'eigsh s':>8} {'ratio':>6} "
-              f"{'fast MiB':>8} {'eigsh MiB':>9} {'max rel dλ':>10} {'res fast':>9} "
-              f"{'res eigsh':>9} {'orth fast':>9} {'orth eigsh':>10} {'basis':>5}")
+    print(f"# solver from {ROOT}")
+    if args.pair:
+        pair_table(sizes, ks, args.repeat)
+        print("# load average at the end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
+        return
+    header = (f"{'shape':<10} {'n':>7} {'k':>4} {'fast s':>6} {'eigsh s':>7} {'x':>5} "
+              f"{'plain s':>7} {'x':>5} {'fast MiB':>8} {'eigsh MiB':>9} {'plain MiB':>9} "
+              f"{'dλ fast':>8} {'dλ plain':>8} {'res fast':>8} {'res eigsh':>9} "
+              f"{'res plain':>9} {'orth fast':>9} {'basis':>5}")
     print(header)
     print("-" * len(header), flush=True)
     env = dict(os.environ)
+
+    def cell(value, width, spec):
+        return f"{'-':>{width}}" if value is None else f"{value:>{width}{spec}}"
+
     with tempfile.TemporaryDirectory(prefix="bench-spectrum-") as folder:
         for shape in shapes:
             for n_vertices in sizes:
                 stiffness, mass = operators(shape, n_vertices)
+                operators_file = os.path.join(folder, "operators.npz")
+                save_operators(stiffness, mass, operators_file)
                 for k in ks:
-                    fast = run_worker(shape, n_vertices, k, "fast", folder, env)
-                    res_f, orth_f = quality(stiffness, mass, fast["evals"], fast["evecs"])
-                    row = (f"{shape:<10} {fast['n']:>7} {k:>4} {fast['seconds']:>7.1f} ")
-                    if args.no_eigsh:
-                        row += (f"{'-':>8} {'-':>6} {fast['peak_mib']:>8.0f} {'-':>9} {'-':>10} "
-                                f"{res_f:>9.1e} {'-':>9} {orth_f:>9.1e} {'-':>10}")
-                    else:
-                        ref = run_worker(shape, n_vertices, k, "eigsh", folder, env)
-                        res_e, orth_e = quality(stiffness, mass, ref["evals"], ref["evecs"])
-                        scale = np.maximum(np.abs(ref["evals"]), 1e-3 * ref["evals"][-1])
-                        diff = float((np.abs(fast["evals"] - ref["evals"]) / scale).max())
-                        row += (f"{ref['seconds']:>8.1f} {ref['seconds'] / fast['seconds']:>6.1f} "
-                                f"{fast['peak_mib']:>8.0f} {ref['peak_mib']:>9.0f} {diff:>10.1e} "
-                                f"{res_f:>9.1e} {res_e:>9.1e} {orth_f:>9.1e} {orth_e:>10.1e}")
-                    row += f" {fast.get('basis', '-'):>5}"
+                    runs = {"fast": run_worker(shape, n_vertices, k, "fast", folder, env)}
+                    for name in baselines:
+                        runs[name] = run_worker(shape, n_vertices, k, name, folder, env,
+                                                operators_file)
+                    quality_of = {name: quality(stiffness, mass, run["evals"], run["evecs"])
+                                  for name, run in runs.items()}
+                    reference = runs.get("eigsh")
+
+                    def difference(name):
+                        if reference is None or name not in runs:
+                            return None
+                        ref = reference["evals"]
+                        scale = np.maximum(np.abs(ref), 1e-3 * ref[-1])
+                        return float((np.abs(runs[name]["evals"] - ref) / scale).max())
+
+                    def get(name, what):
+                        return runs[name][what] if name in runs else None
+
+                    def ratio(name):
+                        if name not in runs:
+                            return None
+                        return runs[name]["seconds"] / runs["fast"]["seconds"]
+
+                    def residual(name):
+                        return quality_of[name][0] if name in quality_of else None
+
+                    fast = runs["fast"]
+                    row = " ".join([
+                        f"{shape:<10} {fast['n']:>7} {k:>4} {fast['seconds']:>6.1f}",
+                        cell(get("eigsh", "seconds"), 7, ".1f"), cell(ratio("eigsh"), 5, ".1f"),
+                        cell(get("plain", "seconds"), 7, ".1f"), cell(ratio("plain"), 5, ".1f"),
+                        f"{fast['peak_mib']:>8.0f}", cell(get("eigsh", "peak_mib"), 9, ".0f"),
+                        cell(get("plain", "peak_mib"), 9, ".0f"),
+                        cell(difference("fast"), 8, ".1e"), cell(difference("plain"), 8, ".1e"),
+                        f"{residual('fast'):>8.1e}", cell(residual("eigsh"), 9, ".1e"),
+                        cell(residual("plain"), 9, ".1e"), f"{quality_of['fast'][1]:>9.1e}",
+                        f"{fast.get('basis', '-'):>5}"])
                     print(row, flush=True)
     print("# load average at the end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
