@@ -7,10 +7,10 @@ of the GUI process freezes the window. :class:`~wksviewer.app.workers.SpectrumJo
 ``("progress", fraction, message)`` and ``("warning", text)``, then one of
 ``("done", Spectrum, path)`` or ``("error", text)``. Cancel terminates the process.
 
-The eigenvectors (120 MB for 50k vertices and 300 eigenpairs) do not travel through the
-queue: unpickling them in the parent holds its GIL for a quarter of a second or more. The
-child saves them as ``.npy`` in a folder the parent made, and sends the spectrum without them;
-the parent reads the file (numpy reads files without holding the GIL) and removes the folder.
+The eigenvectors (n × k float64, large) do not travel through the queue: unpickling them in
+the parent would hold its GIL. The child saves them as ``.npy`` in a folder the parent made,
+and sends the spectrum without them; the parent reads the file (numpy reads files without
+holding the GIL) and removes the folder.
 """
 
 from __future__ import annotations
