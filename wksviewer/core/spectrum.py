@@ -175,7 +175,7 @@ def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian:
     """A :class:`ClusterWarning` when the last eigenvalue repeats beyond the k returned. Only a
     repeated last eigenvalue (a symmetric shape) is looked at further: then Sylvester's inertia
     of ``L − σM`` just above it counts the eigenvalues below σ (one factorization)."""
-    from .eigen.fast import CertificationError, count_below
+    from .eigen.fast import CertificationError, count_below, fill_reducing_order
 
     evals = spectrum.evals
     if spectrum.k < k or evals.size < 2 or evals[-1] - evals[-2] > DEGENERATE_RTOL * evals[-1]:
@@ -186,7 +186,9 @@ def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian:
     stiffness = operators.stiffness[used][:, used]
     mass = operators.mass[used] / float(operators.mass.sum())
     try:
-        below = count_below(stiffness, mass, float(evals[-1]) * (1 + 1e3 * DEGENERATE_RTOL))
+        # in the solver's nested-dissection order: SuperLU's own leaves minutes of fill at 100k+
+        below = count_below(stiffness, mass, float(evals[-1]) * (1 + 1e3 * DEGENERATE_RTOL),
+                            order=fill_reducing_order(stiffness))
     except CertificationError:
         below = None
     held = spectrum.k + spectrum.n_components
