@@ -20,7 +20,7 @@ errors) is reported as within noise, not as a win or a loss.
 Usage::
 
     python benchmarks/bench_eval.py [--data ../shared/data] [--only samba] [--k 300]
-                                    [--variance 7] [--energies 100] [--margin 2]
+                                    [--variance 7] [--energies 100] [--margin 0]
                                     [--fps fps:100] [--random random:1000] [--csv out.csv]
 
 Spectra come from :func:`~wksviewer.core.spectrum.compute_spectrum` with its default on-disk
@@ -46,6 +46,7 @@ from wksviewer.core import DESCRIPTOR_KINDS, compute_spectrum, load_mesh  # noqa
 from wksviewer.core.correspondence import Correspondence  # noqa: E402
 from wksviewer.core.evaluation import (NOISE_LEVEL, compare_paired, evaluate_pair,  # noqa: E402
                                        parse_references)
+from wksviewer.core.signatures import MARGIN, PAPER_TEXT_MARGIN  # noqa: E402
 
 PAPER_WKS_AT_1 = 0.87
 NAMES = {"wks": "WKS", "hks": "HKS", "shks": "sHKS"}
@@ -81,9 +82,10 @@ def main(argv=None) -> int:
     parser.add_argument("--k", type=int, default=300, help="eigenpairs used (≤ 300)")
     parser.add_argument("--variance", type=float, default=7.0)
     parser.add_argument("--energies", type=int, default=100)
-    parser.add_argument("--margin", type=float, default=2.0,
-                        help="WKS grid ends from log E_1 and log E_N, in σ (2: the paper's text; "
-                        "0: the whole range, as the authors' public code)")
+    parser.add_argument("--margin", type=float, default=MARGIN,
+                        help=f"WKS grid ends from log E_1 and log E_N, in σ (default {MARGIN:g}: "
+                        f"the whole range, the authors' public code's span; "
+                        f"{PAPER_TEXT_MARGIN:g}: the paper's text)")
     parser.add_argument("--laplacian", default="auto", choices=("auto", "cotan", "robust"))
     parser.add_argument("--fps", default="fps:100", help="feature points (own and union)")
     parser.add_argument("--random", default="random:1000", help="random references ('' for none)")

@@ -1,6 +1,6 @@
 """The README's 31-pair table again, from ``wksviewer eval --pairs`` on a local Dask cluster.
 
-    python benchmarks/bench_pairs.py [--data ../shared/data] [--workers 2] [--margin 2]
+    python benchmarks/bench_pairs.py [--data ../shared/data] [--workers 2] [--margin paper-text]
 
 Writes the pairs of ``bench_eval.py`` (every samba frame pair, pose 1 against every other pose
 of cat, lion and horse; ground truth the identity) to a pairs file, and runs ``eval --pairs``

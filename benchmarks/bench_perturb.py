@@ -34,6 +34,7 @@ sys.path.insert(0, str(ROOT))
 
 from wksviewer.core import compute_descriptors, compute_spectrum, load_mesh  # noqa: E402
 from wksviewer.core.perturb import PERTURBATIONS, PerturbError, perturb  # noqa: E402
+from wksviewer.core.signatures import MARGIN, PAPER_TEXT_MARGIN  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data"
 PAIRS = {
@@ -58,7 +59,7 @@ def pair_paths(args) -> tuple[Path, Path]:
     return DATA / a, DATA / b
 
 
-def hit_rates(spectrum_a, spectrum_b, truth, n_a, refs, seed):
+def hit_rates(spectrum_a, spectrum_b, truth, n_a, refs, seed, margin):
     """WKS and HKS hit rates within the best 1 % of matches, and the number of references."""
     inverse_start = np.zeros(n_a + 1, dtype=np.int64)
     valid = truth >= 0
@@ -74,7 +75,7 @@ def hit_rates(spectrum_a, spectrum_b, truth, n_a, refs, seed):
     inverse_start[1:] = np.cumsum(counts)
     rates = {}
     for kind in ("wks", "hks"):
-        descriptors = compute_descriptors([spectrum_a, spectrum_b], kind)
+        descriptors = compute_descriptors([spectrum_a, spectrum_b], kind, margin=margin)
         hits = 0
         for a in references:
             targets = order[inverse_start[a]:inverse_start[a + 1]]
@@ -93,6 +94,9 @@ def main(argv=None) -> int:
     parser.add_argument("--strengths", type=int, nargs="+", default=[1, 3, 5])
     parser.add_argument("--kinds", nargs="+", default=[k for k, v in PERTURBATIONS.items() if v.function])
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--margin", type=float, default=MARGIN,
+                        help=f"WKS energy grid ends from log E_1 and log E_N, in σ (default "
+                        f"{MARGIN:g}; {PAPER_TEXT_MARGIN:g} is the paper's text)")
     args = parser.parse_args(argv)
 
     path_a, path_b = pair_paths(args)
@@ -102,7 +106,8 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"# A = {path_a.name}, B = {path_b.name} ({mesh_a.n_vertices} vertices), k = {args.k}, "
           f"{args.refs} random references (seed {args.seed}), hit = true correspondent among "
-          f"the best 1 % of B'; load average at start {load:.1f}")
+          f"the best 1 % of B', WKS grid margin {args.margin:g}σ; load average at start "
+          f"{load:.1f}")
     started = time.perf_counter()
     spectrum_a = compute_spectrum(mesh_a, args.k)
     identity = np.arange(mesh_b.n_vertices, dtype=np.int64)
@@ -114,7 +119,7 @@ def main(argv=None) -> int:
     def report(kind, strength, mesh, truth, summary):
         spectrum_b = compute_spectrum(mesh, args.k)
         rates, used = hit_rates(spectrum_a, spectrum_b, truth, mesh_a.n_vertices, args.refs,
-                                args.seed)
+                                args.seed, args.margin)
         line = (f"| {kind:<10} | {strength:>8} | {mesh.n_vertices:>6} | {used:>4} | "
                 f"{100 * rates['wks']:5.1f}% | {100 * rates['hks']:5.1f}% | {summary}")
         print(line, flush=True)

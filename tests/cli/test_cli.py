@@ -43,6 +43,40 @@ def test_descriptors_two_meshes(pair, tmp_path, capsys):
     assert "spectrum a.obj" in capsys.readouterr().err  # the progress bar
 
 
+def test_descriptors_margin_default_and_paper_text(pair, tmp_path):
+    spectra = [compute_spectrum(load_mesh(p), 40) for p in pair]
+    log_e1 = np.log(max(s.evals[0] for s in spectra))
+    log_en = np.log(min(s.evals[-1] for s in spectra))
+    grids = {}
+    for name, extra in (("default", []), ("whole", ["--margin", "whole-range"]),
+                        ("text", ["--margin", "paper-text"]), ("two", ["--margin", "2"])):
+        out = tmp_path / f"{name}.npz"
+        assert main(["descriptors", str(pair[0]), str(pair[1]), "-o", str(out), "--k", "40"]
+                    + extra) == 0
+        with np.load(out) as data:
+            grids[name] = (data["energies"], float(data["delta"]), float(data["sigma"]))
+    # the default: cell centres over all of [log E_1, log E_N], σ = 7δ
+    delta = (log_en - log_e1) / 100
+    np.testing.assert_allclose(grids["default"][0], log_e1 + delta * (np.arange(100) + 0.5))
+    assert grids["default"][1:] == pytest.approx((delta, 7 * delta))
+    np.testing.assert_array_equal(grids["whole"][0], grids["default"][0])
+    # the paper's text: log E_1 + 2σ .. log E_N − 2σ
+    delta = (log_en - log_e1) / (100 + 4 * 7)
+    np.testing.assert_allclose(grids["text"][0],
+                               log_e1 + 14 * delta + delta * (np.arange(100) + 0.5))
+    np.testing.assert_array_equal(grids["two"][0], grids["text"][0])
+
+
+def test_descriptors_bad_margin(pair, tmp_path, capsys):
+    out = str(tmp_path / "x.npz")
+    assert main(["descriptors", str(pair[0]), "-o", out, "--margin", "11"]) == 2
+    assert "--margin must be a number from 0 to 10, got 11" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["descriptors", str(pair[0]), "-o", out, "--margin", "paper"])
+    assert "expected a number of σ or one of whole-range, paper-text, got 'paper'" in \
+        capsys.readouterr().err
+
+
 def test_descriptors_one_mesh_hks(pair, tmp_path):
     out = tmp_path / "hks.npz"
     assert main(["descriptors", str(pair[0]), "-o", str(out), "--kind", "hks", "--k", "30"]) == 0

@@ -1,4 +1,5 @@
-"""WKS and HKS: the paper's grid, the mass identity, invariances, the shared grid."""
+"""WKS and HKS: the default grid and the paper text's, the mass identity, invariances, the
+shared grid."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import pytest
 
 from wksviewer.core import compute_descriptors, compute_spectrum, energy_grid, hks, time_grid, wks
 from wksviewer.core.shapes import bumpy_ellipsoid, sphere
-from wksviewer.core.signatures import (TimeGrid, heat_filters, hks_filters, log_normal_filters,
-                                      wks_filters)
+from wksviewer.core.signatures import (MARGIN, MARGIN_NAMES, PAPER_TEXT_MARGIN, TimeGrid,
+                                      heat_filters, hks_filters, log_normal_filters, wks_filters)
 
 
 @pytest.fixture(scope="module")
@@ -27,8 +28,33 @@ def rotation(seed: int = 1) -> np.ndarray:
     return q * np.sign(np.linalg.det(q))
 
 
-def test_grid_follows_the_papers_rule(spectrum):
-    grid = energy_grid(spectrum, n_energies=100, sigma_steps=7)
+def test_default_grid_is_the_whole_range_at_cell_centres(spectrum):
+    # the default reading, computed here from the eigenvalues alone: M cells of width
+    # δ = (log λ_N − log λ_1)/M tile [log λ_1, log λ_N]; the energies are their centres;
+    # σ = 7δ
+    log_e1, log_en = np.log(spectrum.evals[0]), np.log(spectrum.evals[-1])
+    edges = np.linspace(log_e1, log_en, 100 + 1)
+    centres = (edges[:-1] + edges[1:]) / 2
+    width = edges[1] - edges[0]
+    grid = energy_grid(spectrum)
+    assert MARGIN == 0 and grid.margin == 0 and len(grid) == 100
+    np.testing.assert_allclose(grid.energies, centres, rtol=0, atol=1e-12)
+    assert grid.delta == pytest.approx(width, rel=1e-12)
+    assert grid.sigma == pytest.approx(7 * width, rel=1e-12)
+    assert (grid.e_min, grid.e_max) == pytest.approx((log_e1, log_en), rel=1e-12)
+    # ... and it is what every default path uses
+    assert np.array_equal(compute_descriptors([spectrum], "wks").axis, grid.energies)
+    assert MARGIN_NAMES == {"whole-range": 0.0, "paper-text": 2.0}
+    # the authors' MATLAB code spans linspace(log λ_1, log λ_N/1.02, M) with σ = 6 steps: the
+    # same span but for its two constants (an end 2.5δ lower at unit area, N = 60 here; a σ
+    # 0.85 of ours), so the two grids agree at the low end and within a few δ at the top
+    code = np.linspace(log_e1, log_en / 1.02, 100)
+    assert abs(code[0] - grid.energies[0]) <= width
+    assert 0 < grid.energies[-1] - code[-1] < 0.02 * log_en + width
+
+
+def test_paper_text_grid_follows_its_rule(spectrum):
+    grid = energy_grid(spectrum, n_energies=100, sigma_steps=7, margin=PAPER_TEXT_MARGIN)
     log_e1, log_en = np.log(spectrum.evals[0]), np.log(spectrum.evals[-1])
     assert len(grid) == 100
     assert np.isclose(grid.sigma, 7 * grid.delta)
@@ -36,15 +62,11 @@ def test_grid_follows_the_papers_rule(spectrum):
     assert np.isclose(grid.e_min, log_e1 + 2 * grid.sigma)
     assert np.isclose(grid.e_max, log_en - 2 * grid.sigma)
     assert np.isclose(grid.delta, (grid.e_max - grid.e_min) / 100)
+    assert np.isclose(grid.delta, (log_en - log_e1) / (100 + 4 * 7))  # the circle solved
     # energies are the centres of the M cells of [e_min, e_max]
     np.testing.assert_allclose(np.diff(grid.energies), grid.delta)
     assert np.isclose(grid.energies[0] - grid.delta / 2, grid.e_min)
     assert np.isclose(grid.energies[-1] + grid.delta / 2, grid.e_max)
-    # margin 0: the M cells cover all of [log E_1, log E_N], σ still 7δ
-    whole = energy_grid(spectrum, n_energies=100, sigma_steps=7, margin=0)
-    assert np.isclose(whole.e_min, log_e1) and np.isclose(whole.e_max, log_en)
-    assert np.isclose(whole.delta, (log_en - log_e1) / 100)
-    assert np.isclose(whole.sigma, 7 * whole.delta)
 
 
 def test_shared_grid_lies_inside_both_spectra(spectrum):

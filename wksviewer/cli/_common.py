@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import Optional
 
 __all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "check_spectrum_options",
-           "check_range", "load_spectra", "output_path", "write_output", "K_RANGE"]
+           "add_margin_argument", "margin_of", "check_range", "load_spectra", "output_path",
+           "write_output", "K_RANGE"]
 
 #: --k: the eigenpairs a command may ask for (fewer are computed where a mesh has fewer).
 K_RANGE = (1, 10000)
@@ -65,6 +66,45 @@ def add_spectrum_arguments(p) -> None:
     p.add_argument("--solver", default="auto", help="eigensolver (default auto)")
     p.add_argument("--no-cache", action="store_true",
                    help="do not read or write the spectrum cache")
+
+
+def _margin_value(text: str):
+    """``--margin``: a number of σ, or a reading by name (core.signatures.MARGIN_NAMES)."""
+    import argparse
+
+    from ..core.signatures import MARGIN_NAMES
+
+    named = MARGIN_NAMES.get(text.strip().lower())
+    if named is not None:
+        return named
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a number of σ or one of {', '.join(MARGIN_NAMES)}, got {text!r}") from None
+
+
+def add_margin_argument(p) -> None:
+    """``--margin``: where the WKS energy grid ends, shared by the commands that make one.
+    The default (None) is the core's :data:`~wksviewer.core.signatures.MARGIN`
+    (:func:`margin_of`); the core is imported only when the option is parsed."""
+    p.add_argument("--margin", type=_margin_value, default=None,
+                   metavar="σ|whole-range|paper-text",
+                   help="ends of the WKS energy grid from log E_1 and log E_N, in σ: "
+                   "'whole-range' = 0, the default (M energies at the cell centres of all of "
+                   "[log E_1, log E_N], σ = 7δ: the span of the authors' public code), "
+                   "'paper-text' = 2 (log E_1 + 2σ to log E_N − 2σ, as the paper's Sec. 2.3 "
+                   "writes), or any number from 0 to 10")
+
+
+def margin_of(args) -> float:
+    """The ``--margin`` of :func:`add_margin_argument` as a number (the core's default when
+    not given), range-checked."""
+    from ..core.signatures import MARGIN, MARGIN_RANGE
+
+    margin = MARGIN if args.margin is None else float(args.margin)
+    check_range("--margin", margin, *MARGIN_RANGE)
+    return margin
 
 
 def check_range(option: str, value, low, high, what: str = "a number") -> None:

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 
 from ._cluster import DaskCluster, add_cluster_arguments, check_cluster_arguments, run_jobs
-from ._common import CommandError, TextProgress, output_path, write_output
+from ._common import CommandError, TextProgress, margin_of, output_path, write_output
 
 __all__ = ["add_pairs_arguments", "run_pairs"]
 
@@ -73,7 +73,7 @@ def run_pairs(args, kinds, references) -> int:
     meshes = list(dict.fromkeys(p for pair in pairs for p in (pair.a, pair.b)))
     options = dict(kinds=kinds, references=references,
                    geodesic=None if args.geodesic == "none" else args.geodesic, seed=args.seed,
-                   max_percent=args.max_percent, fps_space=args.fps_space, margin=args.margin,
+                   max_percent=args.max_percent, fps_space=args.fps_space, margin=margin_of(args),
                    n_energies=args.energies, sigma_steps=args.variance)
     bar = TextProgress("eval")
     failed_meshes: dict[Path, str] = {}

@@ -3,7 +3,7 @@
 ::
 
     wksviewer batch INPUT... -o OUTDIR [--kind wks[,hks,shks]] [--k 300] [--energies 100]
-                    [--variance 7] [--margin M] [--cache DIR] [--force]
+                    [--variance 7] [--margin σ|whole-range|paper-text] [--cache DIR] [--force]
                     [--workers N] [--threads-per-worker T] [--scheduler ADDRESS]
 
 Phase 1 computes every mesh's spectrum (one task each, into the content-hash keyed spectrum
@@ -21,8 +21,8 @@ import tempfile
 from pathlib import Path
 
 from ._cluster import DaskCluster, add_cluster_arguments, check_cluster_arguments, run_jobs
-from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
-                      check_spectrum_options)
+from ._common import (CommandError, TextProgress, add_margin_argument, add_spectrum_arguments,
+                      check_spectrum_options, margin_of)
 
 __all__ = ["register", "run"]
 
@@ -40,9 +40,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     p.add_argument("--kind", default="wks", metavar="LIST",
                    help="wks (default), hks, shks, or a comma-separated list of them")
-    p.add_argument("--margin", type=float, default=None,
-                   help="WKS energy grid from log E_1 + margin·σ to log E_N − margin·σ "
-                   "(default: the core's default)")
+    add_margin_argument(p)
     p.add_argument("--cache", metavar="DIR",
                    help="spectrum cache folder, which every worker must see (default the "
                    "normal spectrum cache)")
@@ -56,15 +54,13 @@ def register(sub) -> None:
 
 def _settings(args):
     from ..core.batch import BatchSettings, check_kinds
-    from ..core.signatures import MARGIN, MARGIN_RANGE
 
     try:
         kinds = check_kinds(args.kind)
     except ValueError as exc:
         raise CommandError(f"--kind: {exc}") from None
     check_spectrum_options(args)
-    margin = MARGIN if args.margin is None else args.margin
-    check_range("--margin", margin, *MARGIN_RANGE)
+    margin = margin_of(args)
     check_cluster_arguments(args)
     return BatchSettings(args.k, kinds, args.energies, float(args.variance), float(margin),
                          args.laplacian, args.solver)

@@ -4,6 +4,7 @@
 
     wksviewer descriptors A.obj [B.obj] -o out.npz [--kind wks|hks|shks] [--k 300]
                                         [--energies 100] [--variance 7]
+                                        [--margin σ|whole-range|paper-text]
                                         [--grid OUTDIR/grid.npz]
 """
 
@@ -12,8 +13,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import (CommandError, add_spectrum_arguments, check_spectrum_options, load_spectra,
-                      output_path, write_output)
+from ._common import (CommandError, add_margin_argument, add_spectrum_arguments,
+                      check_spectrum_options, load_spectra, margin_of, output_path, write_output)
 
 __all__ = ["register", "run"]
 
@@ -32,8 +33,9 @@ def register(sub) -> None:
     p.add_argument("--grid", metavar="GRID.npz",
                    help="use the energy (or time) grid of a batch output (OUTDIR/grid.npz) "
                    "instead of the one these meshes share: reproduces that batch's files; "
-                   "--energies and --variance are then the grid's")
+                   "--energies, --variance and --margin are then the grid's")
     add_spectrum_arguments(p)
+    add_margin_argument(p)
     p.set_defaults(run=run)
 
 
@@ -44,6 +46,7 @@ def run(args) -> int:
     if len(args.meshes) > 2:
         raise CommandError(f"give one or two meshes, not {len(args.meshes)}")
     check_spectrum_options(args)
+    margin = margin_of(args)
     # .npz is added to a name without it: numpy's rule, which this command always followed
     output = output_path(args.output, "-o", inputs=args.meshes + ([args.grid] if args.grid else []),
                          suffix=".npz")
@@ -52,7 +55,7 @@ def run(args) -> int:
                               cache=not args.no_cache)
     try:
         descriptors = compute_descriptors(spectra, args.kind, args.energies, args.variance,
-                                          grid=grid)
+                                          margin, grid=grid)
     except ValueError as exc:  # e.g. spectra that share no eigenvalue range
         raise CommandError(f"{', '.join(args.meshes)}: {exc}") from None
     arrays = descriptor_arrays(descriptors, spectra)

@@ -4,7 +4,7 @@
 
     wksviewer eval A.obj B.obj [--gt identity|FILE] [--descriptors wks,hks,shks]
                    [--refs fps:100|random:1000|all] [--fps-space union|own|wks|hks|shks]
-                   [--geodesic heat|graph|none]
+                   [--margin σ|whole-range|paper-text] [--geodesic heat|graph|none]
                    [--plot curve.png] [--csv curve.csv]
     wksviewer eval --pairs PAIRS.csv [the options above] [--cache DIR]
                    [--workers N] [--threads-per-worker T] [--scheduler ADDRESS]
@@ -12,8 +12,9 @@
 
 from __future__ import annotations
 
-from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
-                      check_spectrum_options, load_spectra, output_path, write_output)
+from ._common import (CommandError, TextProgress, add_margin_argument, add_spectrum_arguments,
+                      check_range, check_spectrum_options, load_spectra, margin_of, output_path,
+                      write_output)
 from ._pairs import add_pairs_arguments, run_pairs
 
 __all__ = ["register", "run"]
@@ -48,10 +49,7 @@ def register(sub) -> None:
                    "'own' scores each on its own points only; a descriptor name samples in that "
                    "one's space for all")
     p.add_argument("--seed", type=int, default=0, help="seed of --refs random (default 0)")
-    p.add_argument("--margin", type=float, default=2.0,
-                   help="WKS energy grid from log E_1 + margin·σ to log E_N − margin·σ: 2 as in "
-                   "the paper's text (default), 0 for the whole range (nearly what the "
-                   "authors' public code does)")
+    add_margin_argument(p)
     p.add_argument("--geodesic", choices=("heat", "graph", "none"), default="heat",
                    help="geodesics for the Princeton errors: heat method (potpourri3d, default), "
                    "exact shortest paths on the edge graph, or none")
@@ -73,7 +71,6 @@ def run(args) -> int:
     from ..core.evaluation import (evaluate_pair, parse_references, plot_evaluation, plot_path,
                                    write_csv)
     from ..core.meshio import load_mesh
-    from ..core.signatures import MARGIN_RANGE
 
     kinds = [k.strip().lower() for k in args.descriptors.split(",") if k.strip()]
     bad = [k for k in kinds if k not in DESCRIPTOR_KINDS]
@@ -86,7 +83,7 @@ def run(args) -> int:
     except ValueError as exc:
         raise CommandError(f"--refs: {exc}") from None
     check_spectrum_options(args)
-    check_range("--margin", args.margin, *MARGIN_RANGE)
+    margin = margin_of(args)
     check_range("--max-percent", args.max_percent, 0.01, 100)
     check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
     if refs.count > 10 ** 7:
@@ -123,7 +120,7 @@ def run(args) -> int:
         evaluation = evaluate_pair(mesh_a, mesh_b, spectrum_a, spectrum_b, truth, kinds, refs,
                                    geodesic=None if args.geodesic == "none" else args.geodesic,
                                    seed=args.seed, max_percent=args.max_percent,
-                                   fps_space=args.fps_space, margin=args.margin,
+                                   fps_space=args.fps_space, margin=margin,
                                    n_energies=args.energies, sigma_steps=args.variance,
                                    progress=bar)
     except CorrespondenceError as exc:

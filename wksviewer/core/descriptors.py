@@ -133,8 +133,9 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
     sigma_steps : float
         σ as a multiple of the energy step δ (WKS only; the paper's 7).
     margin : float
-        Ends of the energy grid from log E_1 and log E_N, in σ (WKS only; see
-        :func:`~wksviewer.core.signatures.energy_grid`).
+        Ends of the energy grid from log E_1 and log E_N, in σ (WKS only): 0, the default,
+        spans the whole range (the authors' code's span), 2 is the paper's text; see
+        :mod:`~wksviewer.core.signatures` for the exact grid.
     dtype : numpy float64 (default) or float32
         Precision of the values. float32 is what the app's pick path reads (relative
         difference about 1e-6).

@@ -1,16 +1,26 @@
 """Point signatures from a spectrum: the Wave Kernel Signature and the Heat Kernel Signature.
 
-Energy grid (paper Sec. 2.3), our reading of its circular definition: with
-``e_min = log E_1 + 2σ``, ``e_max = log E_N − 2σ``, ``δ = (e_max − e_min)/M`` and ``σ = vδ``
-(v = 7 in the paper: ``sigma_steps``, σ in energy steps), solving gives
-``δ = (log E_N − log E_1)/(M + 4v)``. The interval
-[e_min, e_max] is cut into M cells of width δ and the energies are the cell centres, so
-eq. (11) integrated by the midpoint rule is ``Σ_e |…|·δ``.
+Energy grid (paper Sec. 2.3). The M energies are the centres of M cells of width δ on
+[e_min, e_max], with ``e_min = log E_1 + margin·σ``, ``e_max = log E_N − margin·σ`` and
+``σ = vδ`` (v = 7 in the paper: ``sigma_steps``, σ in energy steps), so
+``δ = (log E_N − log E_1)/(M + 2·margin·v)`` and eq. (11) integrated by the midpoint rule is
+``Σ_e |…|·δ``.
 
-The 2 of ``± 2σ`` is ``margin``: the authors' public MATLAB code instead spans (almost) the
-whole range, ``linspace(log E_1, log E_N / 1.02, M)``. ``margin=0`` is that reading (cells over
-all of [log E_1, log E_N]); it keeps information the paper's margins cut off at both ends
-(measured on the samba frames, random references: +5 points of hit rate at 1 %).
+The default, ``margin = 0`` (:data:`MARGIN`), is the span of the authors' public code: the
+cells cover all of [log E_1, log E_N], ``δ = (log E_N − log E_1)/M``, the energies are
+``log E_1 + (i + ½)δ`` for i = 0 … M−1, and ``σ = 7δ``. Their MATLAB code (``calc_WKS``,
+``compute_WKS``) reads ``e = linspace(log_E(2), max(log_E)/1.02, M)`` (``log_E(2)`` is our
+log E_1: MATLAB counts from 1 and keeps λ = 0) with σ = 6 × its step. We take its span, not its
+two constants: ``log E_N/1.02`` divides a logarithm, so where the grid ends depends on the
+mesh's units (at unit area and N = 300, log E_N ≈ 8.2 and the end lies 0.16 ≈ 2.5δ below it;
+for eigenvalues below 1 it would lie above log E_N, outside the spectrum); and σ = 7δ is the
+value the paper states. Measured at 1 % with the paper's protocol, this reading's hit rates
+were above the text's or equal within noise on every data set tried, and clearly above on
+samba (six pairs: 77.3 % → 83.0 %) and the paper's crane pairs (issue 17, README).
+
+``margin = 2`` (:data:`PAPER_TEXT_MARGIN`) is the paper's text, whose definition is circular
+(``e_min = log E_1 + 2σ``, ``e_max = log E_N − 2σ``, ``δ = (e_max − e_min)/M``, σ = 7δ);
+solved, ``δ = (log E_N − log E_1)/(M + 4·7)``.
 
 Two meshes are compared on one grid: log E_1 is the larger of their first non-zero
 log-eigenvalues and log E_N the smaller of their largest, so every energy is covered by both
@@ -26,9 +36,9 @@ import numpy as np
 from .spectrum import Spectrum
 
 __all__ = ["EnergyGrid", "TimeGrid", "energy_grid", "time_grid", "wks", "wks_filters",
-           "hks", "hks_filters", "N_ENERGIES", "SIGMA_STEPS", "MARGIN", "N_ENERGIES_RANGE",
-           "SIGMA_STEPS_RANGE", "MARGIN_RANGE", "check_grid_parameters", "log_normal_filters",
-           "heat_filters"]
+           "hks", "hks_filters", "N_ENERGIES", "SIGMA_STEPS", "MARGIN", "PAPER_TEXT_MARGIN",
+           "MARGIN_NAMES", "N_ENERGIES_RANGE", "SIGMA_STEPS_RANGE", "MARGIN_RANGE",
+           "check_grid_parameters", "log_normal_filters", "heat_filters"]
 
 #: M, the number of energies (or times), and the values it may take.
 N_ENERGIES = 100
@@ -37,9 +47,14 @@ N_ENERGIES_RANGE = (1, 1000)
 #: a filter is narrower than the spacing of the energies, above 50 one spans most of them.
 SIGMA_STEPS = 7.0
 SIGMA_STEPS_RANGE = (1.0, 50.0)
-#: Distance of the grid's ends from log E_1 and log E_N, in σ (the paper's 2).
-MARGIN = 2.0
+#: Distance of the grid's ends from log E_1 and log E_N, in σ. The default 0 spans the whole
+#: range, as the authors' public code does; 2 is the paper's text (Sec. 2.3: log E_1 + 2σ to
+#: log E_N − 2σ). The module docstring says exactly which grid each is.
+MARGIN = 0.0
+PAPER_TEXT_MARGIN = 2.0
 MARGIN_RANGE = (0.0, 10.0)
+#: The two readings by name (what ``--margin`` also accepts).
+MARGIN_NAMES = {"whole-range": 0.0, "paper-text": PAPER_TEXT_MARGIN}
 
 
 def check_grid_parameters(n_energies: int = N_ENERGIES, sigma_steps: float = SIGMA_STEPS,
@@ -138,8 +153,9 @@ def energy_grid(*spectra: Spectrum, n_energies: int = N_ENERGIES,
     sigma_steps : float
         σ as a multiple of δ (the paper's 7).
     margin : float
-        e_min = log E_1 + margin·σ and e_max = log E_N − margin·σ: 2 in the paper's text,
-        0 for the whole range (close to the authors' public code).
+        e_min = log E_1 + margin·σ and e_max = log E_N − margin·σ: 0 (the default) spans the
+        whole range, the authors' code's span; 2 (:data:`PAPER_TEXT_MARGIN`) is the paper's
+        text. See the module docstring for the exact grid.
     """
     check_grid_parameters(n_energies, sigma_steps, margin)
     first, last = _common_range(spectra)

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from ..conftest import dock  # noqa: E402
+from ..conftest import dock, steer  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -51,3 +51,24 @@ def test_spectrum_dock_says_what_it_waits_for(window, qtbot, shapes):
     assert "second mesh" not in said()
     window.session.set_mesh(0, None)
     qtbot.waitUntil(lambda: "second mesh" in said(), timeout=5000)
+
+
+def test_band_slider_and_filter_bank_span_the_whole_range(window, shapes):
+    # the default grid (issue 17): M = 100 cell centres over all of [log E_1, log E_N] of the
+    # two spectra, σ = 7δ, computed here from the eigenvalues alone
+    spectra = shapes[1]
+    log_e1 = np.log(max(s.evals[0] for s in spectra))
+    log_en = np.log(min(s.evals[-1] for s in spectra))
+    delta = (log_en - log_e1) / 100
+    ends = (log_e1 + delta / 2, log_en - delta / 2)
+    slider = steer(window).band_slider
+    assert (slider.minimum(), slider.maximum()) == pytest.approx(ends, abs=1e-9)
+    assert tuple(slider.value()) == pytest.approx(ends, abs=1e-9)  # the whole band
+    drawing = dock(window, "teaching-spectrum").plot.drawing
+    assert drawing.sigma == pytest.approx(7 * delta)
+    assert (drawing.wks_energies[0], drawing.wks_energies[-1]) == pytest.approx(ends, abs=1e-9)
+    # the outermost filters peak at the first and last eigenvalue's cell: on the log-λ axis
+    # drawn, each curve's maximum sits at its energy
+    peaks = np.log(drawing.filter_lambdas[np.argmax(drawing.wks_curves, axis=0)])
+    step = np.log(drawing.filter_lambdas[1] / drawing.filter_lambdas[0])
+    np.testing.assert_allclose(peaks, drawing.wks_energies, atol=step)
