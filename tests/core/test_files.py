@@ -76,3 +76,21 @@ def test_a_finished_write_replaces_the_file_keeping_its_mode_and_writes_through_
     mask = os.umask(0)
     os.umask(mask)
     assert (fresh.stat().st_mode & 0o777) == 0o666 & ~mask
+
+
+def test_a_new_file_gets_the_umask_s_mode_without_the_umask_being_changed(tmp_path, monkeypatch):
+    # reading the umask by setting it would, for an instant, change the mode of files that the
+    # app's other threads create; the writer reads it where the system says it
+    previous = os.umask(0o027)
+    try:
+        calls = []
+        real_umask = os.umask
+        monkeypatch.setattr(os, "umask", lambda mask: calls.append(mask) or real_umask(mask))
+        fresh = tmp_path / "fresh.txt"
+        with atomic_write(fresh, "w") as out:
+            out.write("x")
+        assert (fresh.stat().st_mode & 0o777) == 0o640
+        if os.path.exists("/proc/self/status"):
+            assert calls == []
+    finally:
+        os.umask(previous)
