@@ -66,7 +66,8 @@ def make_window(qtbot, tmp_path):
     windows = []
 
     def make(**kwargs):
-        settings = QSettings(str(tmp_path / f"settings{len(windows)}.ini"), QSettings.IniFormat)
+        settings = kwargs.pop("settings", None) or \
+            QSettings(str(tmp_path / f"settings{len(windows)}.ini"), QSettings.IniFormat)
         window = MainWindow(settings=settings, **kwargs)
         window.resize(*TEST_WINDOW_SIZE)
         window.show()
@@ -180,6 +181,7 @@ def window(make_window, shapes, qtbot):
     fields = dock(w, "teaching-fields")
     # the Fields dock draws only on screen; the docks are arranged once the window shows
     qtbot.waitUntil(lambda: getattr(w, "docks_arranged", False), timeout=5000)
+    fields.raise_()  # a tab behind the Signature dock in the default layout
     qtbot.waitUntil(lambda: fields._on_screen() and not fields._stale, timeout=5000)
     return w
 

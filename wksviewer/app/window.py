@@ -21,6 +21,7 @@ from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMain
 from .docks import DOCKS
 from .examples import install_examples_menu
 from .job_bar import WARNING_MS, JobBar
+from .layout import DEFAULT_SIZE, DockLayout
 from .recent import RecentFiles
 from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
@@ -33,11 +34,6 @@ __all__ = ["MainWindow", "MESH_FILTER"]
 log = logging.getLogger(__name__)
 
 MESH_FILTER = "Meshes (*.obj *.ply *.off *.stl *.glb *.gltf);;All files (*)"
-#: Where a dock's ``area`` puts it.
-_AREAS = {"left": Qt.LeftDockWidgetArea, "right": Qt.RightDockWidgetArea,
-          "bottom": Qt.BottomDockWidgetArea, "top": Qt.TopDockWidgetArea}
-#: The height the bottom row of docks gets.
-BOTTOM_DOCK_HEIGHT = 340
 
 
 class MainWindow(QMainWindow):
@@ -65,11 +61,12 @@ class MainWindow(QMainWindow):
                  docks=None):
         super().__init__()
         self.setWindowTitle("wksviewer")
-        self.resize(1400, 820)
+        self._resize_to_screen()
         self.setAcceptDrops(True)
         self.session = session or Session()
         self.settings = settings or QSettings("wksviewer", "wksviewer")
         self.recent = RecentFiles(self.settings)
+        self.dock_layout = DockLayout(self, self.settings)
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
         #: The errors the open error dialog lists (all that came while it was open).
@@ -155,6 +152,10 @@ class MainWindow(QMainWindow):
                                         tip="Rotate A and B together, or each on its own")
         self.link_action.setChecked(True)
         self.clear_pick_action = self._action("Clear &pick", self.session.clear_pick, "Esc")
+        self.restore_layout_action = self._action(
+            "Restore default &layout", lambda: self.dock_layout.reset(),
+            tip="Every dock back in its place, shown and docked (the layout is kept between "
+                "runs otherwise)")
         self.shortcuts_action = self._action("&Shortcuts", self.show_shortcuts, "F1")
         self.about_action = self._action("&About wksviewer", self.show_about)
 
@@ -179,6 +180,8 @@ class MainWindow(QMainWindow):
         view.addAction(self.reset_action)
         view.addAction(self.link_action)
         view.addAction(self.clear_pick_action)
+        view.addSeparator()
+        view.addAction(self.restore_layout_action)
         view.addSeparator()
         self.view_menu = view
         help_menu = self.menu("&Help")
@@ -207,37 +210,27 @@ class MainWindow(QMainWindow):
                 log.exception("dock %r failed", factory)
                 problems.append(f"{getattr(factory, '__name__', factory)}: {exc}")
                 continue
-            self.addDockWidget(_AREAS.get(getattr(dock, "area", "right"),
-                                          Qt.RightDockWidgetArea), dock)
+            self.dock_layout.add(dock)
             self.view_menu.addAction(dock.toggleViewAction())
             self.docks.append(dock)
         if problems:
             self.statusBar().showMessage("Some docks could not be added: " + "; ".join(problems))
-        # once the window is laid out: tabs, and the bottom row's sizes
-        QTimer.singleShot(0, self._arrange_docks)
+        # once the window is laid out: tabs, sizes, and the layout of the last run
+        self.dock_layout.start()
 
-    def _arrange_docks(self) -> None:
-        """Tab each dock that asks for it with the dock before it in its area (the one that
-        says ``front`` in front); the bottom row shares the width and gets its height."""
-        before: dict[str, QDockWidget] = {}
-        untabbed: list[QDockWidget] = []
-        for dock in self.docks:
-            area = getattr(dock, "area", "right")
-            if getattr(dock, "tabify", False) and area in before:
-                self.tabifyDockWidget(before[area], dock)
-                group = [d for d in self.tabifiedDockWidgets(dock)] + [dock]
-                front = next((d for d in group if getattr(d, "front", False)), None)
-                if front is not None:
-                    front.raise_()
-            else:
-                untabbed.append(dock)
-                before[area] = dock
-        bottom = [d for d in untabbed if getattr(d, "area", "") == "bottom"]
-        if bottom:
-            width = max(self.width(), 800)
-            self.resizeDocks(bottom, [width // len(bottom)] * len(bottom), Qt.Horizontal)
-            self.resizeDocks(bottom, [BOTTOM_DOCK_HEIGHT] * len(bottom), Qt.Vertical)
-        self.docks_arranged = True
+    @property
+    def docks_arranged(self) -> bool:
+        """The docks have their layout (a moment after the window was made)."""
+        return self.dock_layout.arranged
+
+    def _resize_to_screen(self) -> None:
+        """The default size, or less where the screen is smaller (a saved geometry wins later)."""
+        width, height = DEFAULT_SIZE
+        screen = self.screen()
+        if screen is not None:
+            available = screen.availableGeometry()
+            width, height = min(width, available.width()), min(height, available.height())
+        self.resize(width, height)
 
     def dock(self, name: str) -> Optional[QDockWidget]:
         """The dock whose object name is ``name`` (for tests and scripts; docks do not call it)."""
@@ -627,6 +620,7 @@ class MainWindow(QMainWindow):
                           "(Fig. 6).")
 
     def closeEvent(self, event):  # noqa: N802
+        self.dock_layout.save()
         for job in list(self.jobs):
             job.cancel()
         for dock in self.docks:

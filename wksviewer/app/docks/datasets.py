@@ -37,7 +37,8 @@ COLUMNS = ("mesh", "vertices", "cached", "status")
 class DatasetDock(Dock):
     name = "datasets"
     title = "Data set"
-    area = "left"
+    area = "right"
+    tabify = True  # a tab beside Pick, Match and Perturb: it needs height, not a column
 
     def __init__(self, host):
         super().__init__(host)

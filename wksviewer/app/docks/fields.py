@@ -37,7 +37,6 @@ class FieldsDock(Dock):
     name = "teaching-fields"
     title = "Fields"
     area = "bottom"
-    front = True
 
     MODES = ("energy", "eigenfunction")
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-from qtpy.QtWidgets import (QCheckBox, QFormLayout, QLabel, QPushButton, QSpinBox,
+from qtpy.QtCore import Qt
+from qtpy.QtWidgets import (QCheckBox, QFormLayout, QLabel, QPushButton, QScrollArea, QSpinBox,
                             QVBoxLayout, QWidget)
 
 from ...core.correspondence import Correspondence
@@ -160,7 +161,7 @@ class MatchDock(Dock):
     name = "match"
     title = "Match"
     area = "right"
-    front = True
+    tabify = True  # a tab beside the Pick dock
 
     def __init__(self, window):
         super().__init__(window)
@@ -193,7 +194,13 @@ class MatchDock(Dock):
         self.readout.setWordWrap(True)
         layout.addWidget(self.readout)
         layout.addStretch(1)
-        self.setWidget(body)
+        # a long readout scrolls inside the dock instead of stretching it
+        scroll = QScrollArea(self)
+        scroll.setWidgetResizable(True)
+        scroll.setFrameShape(QScrollArea.NoFrame)
+        scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
+        scroll.setWidget(body)
+        self.setWidget(scroll)
 
         # the session drops its match when the pair, the descriptors or the ground truth
         # change; a matching still running for the old pair is of no use either

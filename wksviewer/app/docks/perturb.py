@@ -175,7 +175,7 @@ class PerturbDock(Dock):
     name = "perturb"
     title = "Perturb"
     area = "right"
-    tabify = True
+    tabify = True  # a tab beside the Pick and Match docks
 
     def __init__(self, window):
         super().__init__(window)

@@ -4,7 +4,7 @@ descriptor's grid and both spectra, in words."""
 from __future__ import annotations
 
 from qtpy.QtCore import Qt
-from qtpy.QtWidgets import QLabel
+from qtpy.QtWidgets import QLabel, QScrollArea
 
 from ..session import SLOT_NAMES
 from ._base import Dock
@@ -69,6 +69,7 @@ class PickDock(Dock):
     name = "pick"
     title = "Pick"
     area = "right"
+    front = True  # in front of the tabs of the pair's tools below Steer
 
     def __init__(self, host):
         super().__init__(host)
@@ -78,8 +79,14 @@ class PickDock(Dock):
         self.info_label.setAlignment(Qt.AlignTop | Qt.AlignLeft)
         self.info_label.setWordWrap(True)
         self.info_label.setMargin(6)
-        self.info_label.setMinimumWidth(260)
-        self.setWidget(self.info_label)
+        # the text grows and shrinks with every pick: it scrolls inside the dock instead of
+        # resizing it (which pushed and clipped the docks beside it)
+        self.scroll = QScrollArea(self)
+        self.scroll.setWidgetResizable(True)
+        self.scroll.setFrameShape(QScrollArea.NoFrame)
+        self.scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
+        self.scroll.setWidget(self.info_label)
+        self.setWidget(self.scroll)
         self._connect("distances_changed", "correspondence_changed")
         self.refresh()
 

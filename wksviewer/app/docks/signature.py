@@ -73,6 +73,8 @@ class SignatureDock(Dock):
     name = "teaching-signature"
     title = "Signature"
     area = "bottom"
+    tabify = True  # one row of tabs under the viewports, this one in front
+    front = True
 
     def __init__(self, host):
         super().__init__(host)

@@ -59,7 +59,7 @@ class SpectrumDock(Dock):
     name = "teaching-spectrum"
     title = "Spectrum"
     area = "bottom"
-    tabify = True  # a tab beside the Fields dock
+    tabify = True  # a tab beside the Fields and Signature docks
 
     def __init__(self, host):
         super().__init__(host)
