@@ -11,8 +11,8 @@ import numpy as np
 
 from ...core.descriptors import DESCRIPTOR_NAMES
 
-__all__ = ["SignatureDrawing", "signature_axes", "draw_signature", "PICK_COLOR", "BEST_COLOR",
-           "TRUE_COLOR"]
+__all__ = ["SignatureDrawing", "signature_axes", "draw_signature", "draw_signatures",
+           "PICK_COLOR", "BEST_COLOR", "TRUE_COLOR"]
 
 #: Curve colors: the pick, its best match, its true correspondent (the paper's Fig. 4 draws
 #: a point before the deformation in blue and after it in red).
@@ -99,6 +99,44 @@ def draw_signature(ax, axis: Optional[np.ndarray], kind: str, curves: dict, band
     ax.set_xlim(float(axis[0]), float(axis[-1]))
     ax.set_title(f"{name} signature of the picked vertex, its best match and its true "
                  f"correspondent (paper Fig. 4)", fontsize=10)
+    ax.legend(fontsize=8, loc="best", framealpha=0.8)
+    ax.grid(True, alpha=0.25)
+    return drawn
+
+
+def draw_signatures(ax, axis: np.ndarray, kind: str, curves, title: str = "",
+                    divider: Optional[float] = None, log_y: bool = False) -> SignatureDrawing:
+    """Draw any number of signatures against ``axis`` (the paper's Fig. 1: four points of one
+    shape).
+
+    Parameters
+    ----------
+    curves : sequence of (label, (M,) values, color, line style)
+    divider : float, optional
+        An axis value marked by a vertical line (e.g. where small energies end).
+    log_y : bool
+        Values on a log scale (when all are positive).
+
+    Returns
+    -------
+    SignatureDrawing
+        ``curves`` keyed by label.
+    """
+    drawn = SignatureDrawing()
+    ax.clear()
+    ax.set_xlabel(AXIS_LABELS.get(kind, "axis"))
+    ax.set_ylabel(VALUE_LABELS.get(kind, "signature"))
+    for label, values, color, style in curves:
+        values = np.asarray(values, np.float64)
+        ax.plot(axis, values, style, color=color, lw=1.8, label=label)
+        drawn.curves[label] = values
+    if divider is not None:
+        ax.axvline(divider, color="0.45", lw=0.9, ls=":")
+        drawn.marker = float(divider)
+    if log_y and all((v > 0).all() for v in drawn.curves.values()):
+        ax.set_yscale("log")
+    ax.set_xlim(float(axis[0]), float(axis[-1]))
+    ax.set_title(title or f"{DESCRIPTOR_NAMES.get(kind, kind)} signatures", fontsize=10)
     ax.legend(fontsize=8, loc="best", framealpha=0.8)
     ax.grid(True, alpha=0.25)
     return drawn

@@ -13,7 +13,8 @@ from matplotlib.ticker import NullFormatter
 from ...core.signatures import heat_filters, log_normal_filters
 from ...core.spectrum import log_eigenvalue_ratio
 
-__all__ = ["SpectrumDrawing", "spectrum_axes", "draw_spectrum", "band_samples", "SLOT_COLORS"]
+__all__ = ["SpectrumDrawing", "spectrum_axes", "draw_spectrum", "band_samples", "SLOT_COLORS",
+           "PoseSpectraDrawing", "draw_pose_spectra"]
 
 SLOT_COLORS = ("#1f5fbf", "#d0402b")
 
@@ -180,3 +181,59 @@ def band_samples(n_columns: int, band: tuple[int, int] | None, at_most: int = 9)
     start, stop = band if band is not None else (0, n_columns)
     count = max(1, min(at_most, stop - start))
     return np.unique(np.round(np.linspace(start, stop - 1, count)).astype(np.int64))
+
+
+@dataclass
+class PoseSpectraDrawing:
+    """What :func:`draw_pose_spectra` drew.
+
+    Attributes
+    ----------
+    eigenvalues : (P, k) float64
+        Row p: the eigenvalues of pose p (the k all poses have).
+    spread : (k,) float64
+        Standard deviation over the poses of log λ_k.
+    sigma : float or None
+    """
+
+    eigenvalues: np.ndarray
+    spread: np.ndarray
+    sigma: Optional[float] = None
+
+
+def draw_pose_spectra(ax_values, ax_spread, spectra_evals: Sequence[np.ndarray], title: str,
+                      sigma: Optional[float] = None) -> PoseSpectraDrawing:
+    """Paper Fig. 3: the eigenvalues of several poses of one shape on a log scale (blue
+    circles, one per pose and k) and, below, how much log λ_k varies across the poses (its
+    standard deviation over the poses, per k) beside the σ of the WKS filters.
+
+    Eq. (9): if articulation changes each log λ_k by a normal variable of one spread, the lower
+    plot is flat, whatever k.
+    """
+    k = min(len(e) for e in spectra_evals)
+    values = np.array([np.asarray(e, np.float64)[:k] for e in spectra_evals])
+    spread = np.log(values).std(axis=0, ddof=1) if values.shape[0] > 1 else np.zeros(k)
+    index = np.arange(1, k + 1)
+    ax_values.clear()
+    for row in values:
+        ax_values.plot(index, row, "o", ms=2.6, mfc="none", mew=0.6, color=SLOT_COLORS[0],
+                       alpha=0.7)
+    ax_values.set_yscale("log")
+    ax_values.yaxis.set_minor_formatter(NullFormatter())
+    ax_values.set_title(f"{title}: {values.shape[0]} poses", fontsize=9)
+    ax_values.set_xlabel("index k", fontsize=8)
+    ax_values.set_ylabel("λ_k  (1/area, log scale)", fontsize=8)
+    ax_values.grid(True, which="both", alpha=0.2)
+    ax_spread.clear()
+    ax_spread.plot(index, spread, ".", ms=3, color="#444444", label="std of log λ_k over poses")
+    if sigma is not None:
+        ax_spread.axhline(sigma, color=SLOT_COLORS[1], lw=1.0,
+                          label=f"σ of the WKS filters ({sigma:.3g})")
+    ax_spread.set_xlabel("index k", fontsize=8)
+    ax_spread.set_ylabel("std of log λ_k", fontsize=8)
+    ax_spread.set_ylim(bottom=0)
+    ax_spread.legend(fontsize=7, loc="upper right", framealpha=0.7)
+    ax_spread.grid(True, alpha=0.2)
+    for ax in (ax_values, ax_spread):
+        ax.tick_params(labelsize=7)
+    return PoseSpectraDrawing(values, spread, sigma)

@@ -21,7 +21,7 @@ from pyvistaqt import QtInteractor
 from .lines import CrossLines, world_to_display
 
 __all__ = ["Scene", "PairView", "Viewports", "lookup_table", "world_to_display",
-           "SURFACE_COLOR"]
+           "distance_range", "SURFACE_COLOR"]
 
 SURFACE_COLOR = "#d8d8d8"
 PICK_COLOR = "#ff2bd6"
@@ -61,6 +61,27 @@ def _bounds(meshes) -> Optional[list]:
     low = np.min([m.vertices.min(axis=0) for m in present], axis=0)
     high = np.max([m.vertices.max(axis=0) for m in present], axis=0)
     return [low[0], high[0], low[1], high[1], low[2], high[2]]
+
+
+def distance_range(distances, log_scale: bool = True) -> tuple[float, float]:
+    """The color range of feature distances (a list of (n_i,) arrays), shared by all of them.
+
+    Linear: 0 to the largest distance. Log (Fig. 5): from the :data:`LOG_FLOOR_QUANTILE`
+    quantile of the positive distances to the largest; the nearest vertices (the pick's
+    neighbours, distances near 0) would otherwise stretch the scale over decades and leave the
+    rest of both shapes one shade of red.
+    """
+    values = np.concatenate([np.asarray(d, np.float64) for d in distances])
+    high = float(values.max())
+    positive = values[values > 0]
+    if log_scale and positive.size:
+        index = int(LOG_FLOOR_QUANTILE * (positive.size - 1))
+        low = float(np.partition(positive, index)[index])
+    else:
+        low = 0.0 if not log_scale else high * 1e-3
+    if not high > low:
+        high = low + 1.0 if low == 0 else low * 10
+    return low, high
 
 
 class Viewports(QtInteractor):
@@ -232,7 +253,9 @@ class Scene(PairView):
 
     def _build_overlay(self) -> None:
         window = self.plotter.ren_win
-        window.SetNumberOfLayers(2)
+        # pyvista keeps its shadow renderer on layer 1 and its border overlay on layer 2: keep
+        # every layer it made (fewer and VTK refuses to render the border overlay, and says so)
+        window.SetNumberOfLayers(max(2, window.GetNumberOfLayers()))
         overlay = vtk.vtkRenderer()
         overlay.SetLayer(1)
         overlay.SetViewport(0, 0, 1, 1)
@@ -349,28 +372,18 @@ class Scene(PairView):
         self.hide_pick()
         self.reset_view()
 
-    def show_distances(self, distances) -> None:
+    def show_distances(self, distances, color_range: Optional[tuple[float, float]] = None
+                       ) -> None:
         """Color each surface by its (n,) distances, or plain where the entry is None.
 
-        Both surfaces share one color range, so equal colors mean equal distances. Linear: 0 to
-        the largest distance. Log (Fig. 5): from the :data:`LOG_FLOOR_QUANTILE` quantile of
-        the positive distances to the largest; the nearest vertices (the pick's neighbours,
-        distances near 0) would otherwise stretch the scale over decades and leave the rest
-        of both shapes one shade of red.
+        Both surfaces share one color range, so equal colors mean equal distances: by default
+        :func:`distance_range` of these distances; ``color_range`` = (low, high) gives one range
+        to several pictures (the paper's Fig. 5 draws three frames).
         """
         present = [d for d in distances if d is not None and d.size]
         if present:
-            values = np.concatenate(present)
-            high = float(values.max())
-            positive = values[values > 0]
-            if self.log_scale and positive.size:
-                index = int(LOG_FLOOR_QUANTILE * (positive.size - 1))
-                low = float(np.partition(positive, index)[index])
-            else:
-                low = 0.0 if not self.log_scale else high * 1e-3
-            if not high > low:
-                high = low + 1.0 if low == 0 else low * 10
-            self.scalar_range = (low, high)
+            self.scalar_range = distance_range(present, self.log_scale) \
+                if color_range is None else (float(color_range[0]), float(color_range[1]))
             self._apply_scale()
         for slot in (0, 1):
             surface, actor = self.surfaces[slot], self.surface_actors[slot]
