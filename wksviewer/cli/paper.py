@@ -14,8 +14,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._common import (CommandError, TextProgress, add_spectrum_arguments, check_range,
-                      check_spectrum_options)
+from ._common import (CommandError, TextProgress, add_margin_argument, add_spectrum_arguments,
+                      check_range, check_spectrum_options, margin_of)
 
 __all__ = ["register", "run"]
 
@@ -40,8 +40,7 @@ def register(sub) -> None:
                    help="comma-separated figure numbers (default all eight)")
     p.add_argument("--seed", type=int, default=0,
                    help="seed of the perturbations (default 0)")
-    p.add_argument("--margin", type=float, default=None,
-                   help="WKS energy grid margin in σ (default: the core's, as `eval`)")
+    add_margin_argument(p)
     add_spectrum_arguments(p)
     p.set_defaults(run=run)
 
@@ -64,7 +63,6 @@ def _figures(text: str) -> list[int]:
 
 def run(args) -> int:
     from ..core.files import OutputError, check_output
-    from ..core.signatures import MARGIN, MARGIN_RANGE
     from ..paper.data import DataError, demo_dataset, folder_dataset
     from ..paper.run import reproduce
     from ..paper.workbench import Settings
@@ -72,8 +70,7 @@ def run(args) -> int:
     figures = _figures(args.figures)
     check_spectrum_options(args)
     check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
-    margin = MARGIN if args.margin is None else args.margin
-    check_range("--margin", margin, *MARGIN_RANGE)
+    margin = margin_of(args)
     if args.laplacian != "auto" or args.solver != "auto":
         raise CommandError("--laplacian and --solver: the figures use the defaults (auto)")
     out = Path(args.output)
