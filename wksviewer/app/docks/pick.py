@@ -1,15 +1,20 @@
 """The Pick dock: what the pick is, its best match, its true correspondent and rank, the
-descriptor's grid and both spectra, in words."""
+descriptor's grid and both spectra, in words; a row to pick a vertex by its index ("go to
+vertex" on A or B) and to copy the dock's text."""
 
 from __future__ import annotations
 
+import html
+import re
+
 from qtpy.QtCore import Qt
-from qtpy.QtWidgets import QLabel, QScrollArea
+from qtpy.QtWidgets import (QApplication, QComboBox, QHBoxLayout, QLabel, QPushButton,
+                            QScrollArea, QSpinBox, QVBoxLayout, QWidget)
 
 from ..session import SLOT_NAMES
 from ._base import Dock
 
-__all__ = ["PickDock", "pick_text"]
+__all__ = ["PickDock", "pick_text", "plain_text"]
 
 
 def pick_text(session) -> str:
@@ -65,6 +70,12 @@ def pick_text(session) -> str:
     return "<br>".join(lines)
 
 
+def plain_text(rich: str) -> str:
+    """``rich`` (what :func:`pick_text` gives) as plain text, one line per ``<br>``."""
+    lines = re.split(r"<br\s*/?>", rich)
+    return "\n".join(html.unescape(re.sub(r"<[^>]+>", "", line)) for line in lines).strip() + "\n"
+
+
 class PickDock(Dock):
     name = "pick"
     title = "Pick"
@@ -73,6 +84,35 @@ class PickDock(Dock):
 
     def __init__(self, host):
         super().__init__(host)
+        body = QWidget(self)
+        layout = QVBoxLayout(body)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(2)
+        # go to vertex: a slot, an index, Go; and Copy (the text below as plain text)
+        row = QHBoxLayout()
+        row.setContentsMargins(6, 4, 6, 0)
+        row.addWidget(QLabel("Vertex", body))
+        self.slot_box = QComboBox(body)
+        self.slot_box.addItems(list(SLOT_NAMES))
+        self.slot_box.setToolTip("The mesh whose vertex to pick")
+        row.addWidget(self.slot_box)
+        self.vertex_box = QSpinBox(body)
+        self.vertex_box.setToolTip("The vertex's index (0-based, as in the files and the "
+                                   "text below); Enter picks it")
+        self.vertex_box.setKeyboardTracking(False)
+        row.addWidget(self.vertex_box, 1)
+        self.go_button = QPushButton("Go", body)
+        self.go_button.setToolTip("Pick this vertex, as a click on it would")
+        row.addWidget(self.go_button)
+        self.copy_button = QPushButton("Copy", body)
+        self.copy_button.setToolTip("Copy the pick's information as text")
+        row.addWidget(self.copy_button)
+        layout.addLayout(row)
+        self.go_button.clicked.connect(self.go_to_vertex)
+        self.vertex_box.lineEdit().returnPressed.connect(self.go_to_vertex)
+        self.copy_button.clicked.connect(self.copy_text)
+        self.slot_box.currentIndexChanged.connect(lambda _: self._update_range())
+
         self.info_label = QLabel(self)
         self.info_label.setTextFormat(Qt.RichText)
         self.info_label.setTextInteractionFlags(Qt.TextSelectableByMouse)
@@ -86,9 +126,53 @@ class PickDock(Dock):
         self.scroll.setFrameShape(QScrollArea.NoFrame)
         self.scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
         self.scroll.setWidget(self.info_label)
-        self.setWidget(self.scroll)
+        layout.addWidget(self.scroll, 1)
+        self.setWidget(body)
         self._connect("distances_changed", "correspondence_changed")
+        self._connect("mesh_changed", "slots_swapped", slot=lambda *_: self._update_range())
+        self._connect("pick_changed", slot=lambda *_: self._follow_pick())
+        self._update_range()
         self.refresh()
 
     def refresh(self) -> None:
         self.info_label.setText(pick_text(self.session))
+
+    def _update_range(self) -> None:
+        """The index box spans the chosen mesh's vertices (and is off without a mesh)."""
+        mesh = self.session.slots[self.slot_box.currentIndex()].mesh
+        n = 0 if mesh is None else mesh.n_vertices
+        self.vertex_box.setRange(0, max(n - 1, 0))
+        for widget in (self.vertex_box, self.go_button):
+            widget.setEnabled(n > 0)
+
+    def _follow_pick(self) -> None:
+        """A pick made anywhere shows in the row (so Go after an edit starts from it)."""
+        pick = self.session.pick
+        if pick is not None:
+            self.slot_box.blockSignals(True)
+            self.slot_box.setCurrentIndex(pick.slot)
+            self.slot_box.blockSignals(False)
+            self._update_range()
+            self.vertex_box.blockSignals(True)
+            self.vertex_box.setValue(pick.vertex)
+            self.vertex_box.blockSignals(False)
+
+    def go_to_vertex(self) -> bool:
+        """Pick the vertex the row names; the reason when it cannot be picked goes to the
+        status bar (as for a click). True if it was picked."""
+        self.vertex_box.interpretText()
+        slot, vertex = self.slot_box.currentIndex(), self.vertex_box.value()
+        reason = self.session.not_ready_reason(slot)
+        if reason is not None:
+            self.host.show_message(f"cannot pick {SLOT_NAMES[slot]} vertex {vertex}: {reason}",
+                                   8000)
+            return False
+        self.session.set_pick(slot, vertex)
+        return True
+
+    def copy_text(self) -> str:
+        """Put the dock's text on the clipboard as plain text (and return it)."""
+        text = plain_text(pick_text(self.session))
+        QApplication.clipboard().setText(text)
+        self.host.show_message("The pick's information is on the clipboard")
+        return text
