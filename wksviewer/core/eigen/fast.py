@@ -3,9 +3,11 @@
 Block shift-invert Krylov with full M-orthogonalization in level-3 BLAS, Rayleigh–Ritz on the
 projected operator, and a certificate at the end. Its parts, one module each:
 
-1. :mod:`.ordering` and :mod:`.supernodal`: one sparse factorization of ``L − σ₀M`` (σ₀
-   slightly negative, so it is positive definite) in a nested-dissection order, applied to
-   whole blocks of vectors.
+1. :mod:`.ordering` and :mod:`.supernodal`: one sparse factorization of ``L − σ₀M`` in a
+   nested-dissection order, applied to whole blocks of vectors. σ₀ lies inside the wanted
+   part of the spectrum, near half of λ_k (:func:`interior_shift`): the basis is a fifth
+   smaller than with σ₀ below 0 (:func:`definite_shift`, used where the indefinite
+   factorization is not accurate).
 2. Here: the block Krylov basis ``V`` of ``OP = (L − σ₀M)⁻¹M`` grows block by block, each new
    block M-orthonormalized against it (:mod:`.orthogonalization`). This replaces ARPACK's
    level-2 re-orthogonalization of a 2k+1-vector basis by matrix–matrix products. The
@@ -29,16 +31,16 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
-from .certificate import (TOLERANCE, Certificate, CertificationError, CertificationWarning,
-                          certify, count_below, gap_above)
+from .certificate import (BACKWARD_ERROR, TOLERANCE, Certificate, CertificationError,
+                          CertificationWarning, certify, count_below, gap_above)
 from .ordering import fill_reducing_order
 from .orthogonalization import Sweeps, orthonormalize
 from .products import BlockProduct
 from .supernodal import Factorization
 from .threads import blas_threads, cancellable
 
-__all__ = ["fast_lowest", "ritz_residuals", "CertificationError", "CertificationWarning",
-           "Certificate"]
+__all__ = ["fast_lowest", "ritz_residuals", "interior_shift", "definite_shift",
+           "CertificationError", "CertificationWarning", "Certificate"]
 
 
 def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
@@ -96,10 +98,6 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     rng = np.random.default_rng(seed)
     sweeps = Sweeps()
 
-    # σ₀ below 0 by about the first non-zero eigenvalue of a sphere of the same area (Weyl:
-    # λ_j ≈ 4πj / area). A σ₀ much closer to 0 would blow the zero modes up by 1/|σ₀| in
-    # every block and leave their rounding errors in all the others.
-    shift = -2.0 * math.pi / float(mass.sum())
     # pairs beyond k: the certificate needs a gap above the k-th, and a cluster there
     # widens the band below (measured at 50k, k = 300: guard 12 → basis 960, 30 → 1008)
     guard = max(8, k // 25)
@@ -121,10 +119,16 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     progress(0.0, f"ordering {n} unknowns (METIS)")
     order = cancellable(lambda: fill_reducing_order(stiffness, cancel), cancel)
     progress(0.01, "factorizing L - σM (SuperLU)")
-    shifted = (stiffness - shift * sp.diags(mass)).tocsc()
     # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
     parallel = blas_threads() > 1
+    shift = interior_shift(mass, k)
+    shifted = (stiffness - shift * sp.diags(mass)).tocsc()
     factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
+    if factorization.backward_error(shifted, rng) > BACKWARD_ERROR:
+        # an unlucky pivot of the indefinite matrix: the definite one below the spectrum
+        shift = definite_shift(mass)
+        shifted = (stiffness - shift * sp.diags(mass)).tocsc()
+        factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
     progress(0.03, "block Krylov: starting")
     shifted = BlockProduct(shifted, parallel)  # for the residual estimates
 
@@ -136,7 +140,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     solves = 0
     estimate_tolerance = tolerance
     failures = []
-    converged = 0
+    converged = done = 0
     shown = 0.03  # progress never goes back, even when a failed certificate asks for more
     next_check = min(wanted + b, max_basis)
     previous = None  # (m, pairs converged) at the previous Rayleigh–Ritz step
@@ -161,8 +165,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         # until the Ritz values say how many pairs converged, the basis's growth towards its
         # usual size (about wanted + 2.5 b √wanted) is the progress
         shown = max(shown, 0.03 + 0.5 * min(1.0, m / expected))
-        progress(shown, f"block Krylov: basis {m} ({min(converged, k)} of {k} eigenpairs "
-                        "converged)")
+        progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
 
         # Rayleigh–Ritz on T = Vᵀ M OP V, where the rate at which pairs converge says it is
         # worth its m×m eigenproblem (see next_check below)
@@ -173,15 +176,21 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
             # one or two (measured at m = 960: 109 against 159–179 ms)
             theta, Y = scipy.linalg.eigh(0.5 * (Tm + Tm.T), overwrite_a=True, check_finite=False,
                                          driver="evd")
-            theta, Y = theta[::-1][:nw], Y[:, ::-1][:, :nw]
+            # the nw lowest λ = σ + 1/θ: the negative θ (λ below σ) and the largest
+            # positive ones; θ = 0 would be an infinite λ
+            with np.errstate(divide="ignore"):
+                lowest = np.argsort(np.where(theta == 0, np.inf, shift + 1.0 / theta),
+                                    kind="stable")[:nw]
+            theta, Y = theta[lowest], Y[:, lowest]
             ritz = shift + 1.0 / theta
             residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
             residual /= np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())  # (zero modes)
             good = residual <= estimate_tolerance
             converged = int(np.argmin(good)) if not good.all() else nw
-            shown = max(shown, 0.03 + 0.92 * min(converged, k) / k)
-            progress(shown, f"block Krylov: basis {m} ({min(converged, k)} of {k} eigenpairs "
-                            "converged)")
+            # (with σ inside the spectrum the pairs near it converge first, not the lowest)
+            done = min(int(good.sum()), k)
+            shown = max(shown, 0.03 + 0.92 * done / k)
+            progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
             edge = gap_above(ritz, k, converged)
             if edge is None and converged == nw and wanted < n - 1:
                 wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
@@ -227,6 +236,28 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         V[:, m:m + last] = Q
         T[m:m + last, m - R.shape[1]:m] = R
         m += last
+
+
+#: σ of the Krylov operator ``(L − σM)⁻¹M`` as a share of Weyl's estimate of λ_k,
+#: ``4πk / area``. Inside the wanted part of the spectrum the k-th eigenvalue's gap to the
+#: next one grows by ``(λ_k / (λ_k − σ))²`` in θ = 1/(λ − σ), at the cost of the lowest ones'
+#: (in θ they move next to each other); between the two the basis is smallest. Measured at
+#: 50k vertices, k = 300 (λ_k 3723, Weyl 3770), basis for a certificate: σ below 0: 976;
+#: share 0.3: 848; 0.5 and 0.65: 768; 0.8: 1008.
+INTERIOR_SHARE = 0.55
+
+
+def interior_shift(mass: np.ndarray, k: int) -> float:
+    """The Krylov shift σ for the k lowest eigenpairs (see :data:`INTERIOR_SHARE`)."""
+    return INTERIOR_SHARE * 4.0 * math.pi * k / float(mass.sum())
+
+
+def definite_shift(mass: np.ndarray) -> float:
+    """A shift below the spectrum, so that ``L − σM`` is positive definite: below 0 by about the
+    first non-zero eigenvalue of a sphere of the same area (Weyl: λ_j ≈ 4πj / area). Much
+    closer to 0 it would blow the zero modes up by 1/|σ| in every block and leave their
+    rounding errors in all the others."""
+    return -2.0 * math.pi / float(mass.sum())
 
 
 def ritz_residuals(shifted, mass: np.ndarray, Q: np.ndarray, R: np.ndarray,

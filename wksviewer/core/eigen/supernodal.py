@@ -241,6 +241,16 @@ class Factorization:
             self._split = _independent_halves(starts, offsets, row_offsets, rows)
             self._lu = None  # SuperLU's own copy of the factors is freed
 
+    def backward_error(self, matrix: sp.spmatrix, rng: np.random.Generator) -> float:
+        """Normwise backward error ``‖A y − b‖∞ / (‖A‖∞ ‖y‖∞ + ‖b‖∞)`` of a solve with a random
+        right-hand side: without pivoting, an indefinite ``L − σM`` can meet a small pivot,
+        and then this is large."""
+        x = rng.standard_normal((self.n, 1))
+        b = matrix @ x
+        y = self.solve(b, None)
+        scale = abs(matrix).sum(axis=1).max() * np.abs(y).max() + np.abs(b).max()
+        return float(np.abs(matrix @ y - b).max() / scale)
+
     def solve(self, rhs: np.ndarray, cancel: Optional[CancelFn]) -> np.ndarray:
         """``(n, b)`` solutions, Fortran-ordered (see orthogonalization.subtract_product);
         cancel is checked between groups of at most 16 vectors."""
