@@ -31,8 +31,8 @@ def make_app():
 
 
 def run_app(paths: Sequence[str]) -> int:
-    """Open the main window on one or two mesh files (the demo when none) or on a folder (a data
-    set, in the Data set dock), run the event loop.
+    """Open the main window on one or two mesh files (the demo when none), on a folder (a data
+    set, in the Data set dock) or on a saved session (a ``.json`` file), run the event loop.
 
     Returns the exit status. A missing display is reported in one line, not a traceback.
     """
@@ -49,6 +49,13 @@ def run_app(paths: Sequence[str]) -> int:
     paths = [str(p) for p in paths]
     if len(paths) == 1 and Path(paths[0]).is_dir():  # `wksviewer FOLDER`: a data set
         window.open_dataset(paths[0])
+        return int(app.exec())
+    from .session_file import is_session_file
+
+    if len(paths) == 1 and is_session_file(paths[0]):  # `wksviewer session.json`
+        from .session_menu import open_session
+
+        open_session(window, paths[0])
         return int(app.exec())
     if not paths:
         try:

@@ -23,6 +23,7 @@ from .examples import install_examples_menu
 from .job_bar import WARNING_MS, JobBar
 from .layout import DEFAULT_SIZE, DockLayout
 from .recent import RecentFiles
+from .session_menu import install_session_menu
 from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
@@ -184,6 +185,7 @@ class MainWindow(QMainWindow):
         view.addAction(self.restore_layout_action)
         view.addSeparator()
         self.view_menu = view
+        install_session_menu(self)
         help_menu = self.menu("&Help")
         help_menu.addAction(self.shortcuts_action)
         help_menu.addAction(self.about_action)
