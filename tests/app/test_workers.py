@@ -9,6 +9,7 @@ import threading
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from wksviewer.app.workers import _run_process, plain_error
 from wksviewer.core import MeshError, compute_spectrum, load_mesh, mesh_from_arrays
@@ -18,7 +19,17 @@ def _leftover_folders():
     return set(glob.glob(str(Path(tempfile.gettempdir()) / "wksviewer-spectrum-*")))
 
 
-def test_the_solver_process_returns_the_same_spectrum(meshes):
+@pytest.fixture
+def private_temp(tmp_path, monkeypatch):
+    """A temporary folder of this test's own, so that other programs' solver folders in /tmp
+    (another wksviewer running) cannot come or go during it."""
+    folder = tmp_path / "tmp"
+    folder.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(folder))
+    return folder
+
+
+def test_the_solver_process_returns_the_same_spectrum(meshes, private_temp):
     mesh = load_mesh(meshes["c"])
     before = _leftover_folders()
     seen = []
