@@ -37,7 +37,7 @@ from .events import Event
 from .sources import FileSource, MeshSource
 
 __all__ = ["Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "Session",
-           "fast_descriptors", "SLOT_NAMES", "COLORMAPS"]
+           "fast_descriptors", "SLOT_NAMES", "COLORMAPS", "PAPER_PARAMETERS"]
 
 log = logging.getLogger(__name__)
 
@@ -93,6 +93,15 @@ class Parameters:
         if self.colormap not in COLORMAPS:
             raise ValueError(f"unknown colormap {self.colormap!r}; choose from {COLORMAPS}")
         return self
+
+
+#: The parameters of the paper's experiments (Sec. 4: N = 300 eigenpairs, M = 100 energies,
+#: σ = 7δ) on the whole band: what "Reset to the paper's parameters" sets. The view's own
+#: choices (k, color scale, colormap, vertex order) are not the paper's and are kept.
+PAPER_PARAMETERS = {"kind": "wks", "band": None, "variance": 7.0, "n_eigenpairs": 300,
+                    "n_energies": 100}
+#: The parameters a new pair inherits that were chosen for the old one.
+PAIR_PARAMETERS = ("band", "variance")
 
 
 #: Which step a parameter invalidates. Anything not listed only changes the view.
@@ -395,6 +404,21 @@ class Session:
         elif changed & (_DISTANCE_PARAMETERS | _CORRESPONDENCE_PARAMETERS):
             self._update_distances()
         return changed
+
+    def reset_to_paper(self) -> frozenset:
+        """Set :data:`PAPER_PARAMETERS`; returns the names that changed."""
+        return self.set_parameters(**PAPER_PARAMETERS)
+
+    def carried_parameters(self) -> Optional[str]:
+        """In words, the band and σ that differ from the paper's (what a new pair inherits
+        from the old one), or None when both are the paper's."""
+        p, parts = self.parameters, []
+        if p.band is not None:
+            unit = "log E" if p.kind == "wks" else "log t"
+            parts.append(f"band {p.band[0]:.2f} … {p.band[1]:.2f} ({unit})")
+        if p.variance != PAPER_PARAMETERS["variance"]:
+            parts.append(f"σ = {p.variance:g} δ")
+        return " and ".join(parts) or None
 
     # ------------------------------------------------------------------ pick
 

@@ -20,6 +20,7 @@ from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMain
 
 from .docks import DOCKS
 from .examples import install_examples_menu
+from .help_page import show_about, show_help
 from .job_bar import WARNING_MS, JobBar
 from .layout import DEFAULT_SIZE, DockLayout
 from .recent import RecentFiles
@@ -153,11 +154,16 @@ class MainWindow(QMainWindow):
                                         tip="Rotate A and B together, or each on its own")
         self.link_action.setChecked(True)
         self.clear_pick_action = self._action("Clear &pick", self.session.clear_pick, "Esc")
+        self.paper_action = self._action(
+            "Reset to the &paper's parameters", self.reset_to_paper,
+            tip="WKS, N = 300 eigenpairs, M = 100 energies, σ = 7 δ, the whole band (Sec. 4)")
         self.restore_layout_action = self._action(
             "Restore default &layout", lambda: self.dock_layout.reset(),
             tip="Every dock back in its place, shown and docked (the layout is kept between "
                 "runs otherwise)")
         self.shortcuts_action = self._action("&Shortcuts", self.show_shortcuts, "F1")
+        self.help_action = self._action("&What the views show", lambda: show_help(self),
+                                        "Shift+F1", tip="A page on each view and dock")
         self.about_action = self._action("&About wksviewer", self.show_about)
 
     def _build_menus(self) -> None:
@@ -181,12 +187,14 @@ class MainWindow(QMainWindow):
         view.addAction(self.reset_action)
         view.addAction(self.link_action)
         view.addAction(self.clear_pick_action)
+        view.addAction(self.paper_action)
         view.addSeparator()
         view.addAction(self.restore_layout_action)
         view.addSeparator()
         self.view_menu = view
         install_session_menu(self)
         help_menu = self.menu("&Help")
+        help_menu.addAction(self.help_action)
         help_menu.addAction(self.shortcuts_action)
         help_menu.addAction(self.about_action)
 
@@ -389,6 +397,8 @@ class MainWindow(QMainWindow):
 
     def _install(self, slot: int, loaded: Loaded) -> None:
         s = self.session
+        old = s.slots[slot].mesh
+        carried = s.carried_parameters()
         if loaded.perturbation is not None:
             try:
                 s.set_perturbed(slot, loaded.mesh, loaded.source, loaded.source.source,
@@ -402,6 +412,9 @@ class MainWindow(QMainWindow):
             self.recent.add(loaded.source.path)
         if loaded.mesh.notes:
             self.show_message(f"{loaded.mesh.name}: " + "; ".join(loaded.mesh.notes), 8000)
+        elif carried and (old is None or old.hash != loaded.mesh.hash):
+            self.show_message(f"{carried} kept for the new pair (View → Reset to the paper's "
+                              "parameters)", 10000)
         self.start_spectrum(slot)
 
     def start_spectrum(self, slot: int) -> Optional[Job]:
@@ -468,6 +481,12 @@ class MainWindow(QMainWindow):
     def cancel_jobs(self) -> None:
         """Cancel every running job; what is on screen stays."""
         self.job_bar.cancel_all()
+
+    def reset_to_paper(self) -> None:
+        """View → Reset to the paper's parameters."""
+        changed = self.session.reset_to_paper()
+        self.show_message("the paper's parameters: WKS, N = 300, M = 100, σ = 7 δ, the whole "
+                          "band" + ("" if changed else " (already in use)"))
 
     def reload(self) -> None:
         """Read both files again (and recompute what changed)."""
@@ -615,11 +634,7 @@ class MainWindow(QMainWindow):
         self.shortcuts_dialog = box
 
     def show_about(self) -> None:
-        QMessageBox.about(self, "About wksviewer",
-                          "wksviewer shows the Wave Kernel Signature (Aubry, Schlickewei, "
-                          "Cremers 2011): click a vertex to see its feature distance to every "
-                          "vertex of both meshes (Fig. 5) and lines to its best matches "
-                          "(Fig. 6).")
+        show_about(self)
 
     def closeEvent(self, event):  # noqa: N802
         self.dock_layout.save()
