@@ -246,6 +246,14 @@ class MainWindow(QMainWindow):
         """The dock whose object name is ``name`` (for tests and scripts; docks do not call it)."""
         return next((d for d in self.docks if d.objectName() == name), None)
 
+    def raise_dock(self, name: str) -> None:
+        """Show the dock whose object name is ``name`` and bring its tab to the front (a
+        dock's live view asks for the docks that show it)."""
+        dock = self.dock(name)
+        if dock is not None:
+            dock.show()
+            dock.raise_()
+
     def scene_set_linked(self, linked: bool) -> None:
         self.scene.set_linked(bool(linked))
         self.link_action.setChecked(bool(linked))

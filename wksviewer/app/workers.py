@@ -32,6 +32,7 @@ import queue as queue_module
 import shutil
 import tempfile
 import threading
+import time
 import warnings
 from typing import Callable, Optional
 
@@ -41,8 +42,8 @@ from ..core import Cancelled, MeshError, compute_spectrum
 from ..core.correspondence import CorrespondenceError
 from ..core.eigen import DENSE_LIMIT
 
-__all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "plain_error",
-           "SUBPROCESS_MIN_VERTICES"]
+__all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "ProcessJob",
+           "plain_error", "SUBPROCESS_MIN_VERTICES"]
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +58,7 @@ class JobKind(enum.Enum):
     SPECTRUM = "spectrum"  # the spectrum of one mesh
     MATCH = "match"        # the Match dock's greedy matching
     HIT_RATE = "hit rate"  # the Perturb dock's hit rate
+    PAPER = "paper"        # the paper's figures (Help → Reproduce the paper's figures…)
     OTHER = "other"
 
 
@@ -395,3 +397,81 @@ def spectrum_job(mesh, k: int, label: str, cache=True, slot: Optional[int] = Non
                  parent: Optional[QObject] = None) -> SpectrumJob:
     """The spectrum of ``mesh`` with ``k`` eigenpairs. Result: :class:`~wksviewer.core.Spectrum`."""
     return SpectrumJob(label, mesh, k, cache, slot, parent)
+
+
+# ---------------------------------------------------------------- any work in a child process
+
+#: Seconds a :class:`ProcessJob`'s child has to stop by itself after Cancel.
+CANCEL_GRACE = 3.0
+
+
+class ProcessJob(Job):
+    """Runs ``target(channel, *args)`` in a ``spawn``-ed child process: work that holds the
+    GIL for long stretches or renders with its own OpenGL context off screen (the paper's
+    figures), which a thread of the GUI process must not do.
+
+    ``target(channel, stop, *args)`` (importable without Qt, its arguments picklable) puts on
+    ``channel`` ``("progress", fraction, message)`` and ``("warning", text)`` while it works,
+    then one of ``("done", result)``, ``("cancelled",)`` or ``("error", text)`` (plain words).
+    Cancel sets the event ``stop`` (the child's cancel: it stops between steps, its outputs
+    whole); a child still busy :data:`CANCEL_GRACE` seconds later is terminated. A child that
+    dies without a word fails the job with its exit code.
+    """
+
+    def __init__(self, label: str, target: Callable, args: tuple = (),
+                 kind: JobKind = JobKind.OTHER, parent: Optional[QObject] = None):
+        super().__init__(label, kind, parent=parent)
+        self._target, self._args = target, tuple(args)
+        self.process = None
+
+    def _release(self) -> None:
+        self._target, self._args = None, ()
+
+    def _body(self):
+        context = multiprocessing.get_context("spawn")
+        channel, stop = context.Queue(), context.Event()
+        try:
+            process = context.Process(target=self._target, args=(channel, stop, *self._args),
+                                      name=f"wksviewer {self.label}", daemon=True)
+            process.start()
+        except BaseException as exc:  # noqa: BLE001
+            return "failed", plain_error(exc, self.label)
+        self.process = process
+        outcome, payload, deadline = None, None, None
+        while outcome is None:
+            if self._cancel.is_set():
+                if deadline is None:
+                    stop.set()
+                    deadline = time.monotonic() + CANCEL_GRACE
+                elif time.monotonic() > deadline:
+                    process.terminate()
+                    outcome = "cancelled"
+                    break
+            try:
+                message = channel.get(timeout=0.05)
+            except queue_module.Empty:
+                if process.is_alive():
+                    continue
+                try:  # the last message may still be in the pipe
+                    message = channel.get(timeout=0.5)
+                except queue_module.Empty:
+                    outcome, payload = "failed", (f"{self.label}: the process stopped (exit "
+                                                  f"code {process.exitcode})")
+                    break
+            if message[0] == "progress":
+                self._report(message[1], message[2])
+            elif message[0] == "warning":
+                self._warn(message[1])
+            elif message[0] == "done":
+                outcome, payload = "succeeded", message[1]
+            elif message[0] == "cancelled":
+                outcome = "cancelled"
+            else:
+                outcome, payload = "failed", f"{self.label}: {message[1]}"
+        process.join(5)
+        if process.is_alive():  # pragma: no cover - SIGTERM is not ignored by the child
+            process.kill()
+            process.join(1)
+        channel.close()
+        channel.join_thread()
+        return outcome, payload

@@ -12,6 +12,7 @@ from ._base import Dock, DockHost
 from .datasets import DatasetDock
 from .fields import FieldsDock
 from .match import MatchDock
+from .paper import PaperDock
 from .perturb import PerturbDock
 from .pick import PickDock
 from .signature import SignatureDock
@@ -19,11 +20,12 @@ from .spectrum import SpectrumDock
 from .steer import SteerDock
 
 __all__ = ["DOCKS", "VIEWER_DOCKS", "Dock", "DockHost", "SteerDock", "PickDock", "MatchDock",
-           "PerturbDock", "FieldsDock", "SignatureDock", "SpectrumDock", "DatasetDock"]
+           "PerturbDock", "FieldsDock", "SignatureDock", "SpectrumDock", "DatasetDock",
+           "PaperDock"]
 
 #: The viewer's own docks: what a window needs to be steered at all.
 VIEWER_DOCKS = (SteerDock, PickDock)
 
 #: Every dock of the main window, in the order it adds them (and lists them in View).
 DOCKS = (SteerDock, PickDock, MatchDock, PerturbDock, FieldsDock, SpectrumDock, SignatureDock,
-         DatasetDock)
+         DatasetDock, PaperDock)

@@ -45,6 +45,13 @@ class DockHost(Protocol):
     def view_direction(self):
         """(position, focal point, view up) of the main view's camera, as tuples."""
 
+    def menu(self, title: str):
+        """The window's top-level menu called ``title`` ("&Help", …), made if new: a dock adds
+        its actions there."""
+
+    def raise_dock(self, name: str) -> None:
+        """Show the dock whose object name is ``name`` and bring its tab to the front."""
+
 
 class Dock(QDockWidget):
     """A dock of the main window.
