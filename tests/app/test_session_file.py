@@ -35,6 +35,10 @@ def test_a_saved_session_comes_back_whole(make_window, meshes, spectra, qtbot, t
     axis = first.session.descriptors.axis
     first.session.set_parameters(variance=9.0, n_matches=20, colormap="viridis",
                                  log_scale=False, band=(float(axis[10]), float(axis[60])))
+    n = first.session.slots[1].mesh.n_vertices
+    truth = tmp_path / "truth.txt"  # a ground truth that is not the vertex order
+    truth.write_text("".join(f"{(j + 1) % n}\n" for j in range(n)))
+    assert first.load_correspondence_file(str(truth))
     first.session.set_pick(1, 42)
     first.scene_set_linked(False)
     first.scene.renderers[1].GetActiveCamera().Azimuth(40)
@@ -44,6 +48,7 @@ def test_a_saved_session_comes_back_whole(make_window, meshes, spectra, qtbot, t
     data = json.loads(path.read_text())
     assert data["wksviewer_session"] == 1 and data["pick"] == {"mesh": "B", "vertex": 42}
     assert data["meshes"][0]["file"] == str(meshes["a"]) and data["linked"] is False
+    assert data["correspondence"] == "truth.txt"
 
     second = make_window()
     assert open_session(second, str(path)) is not None
@@ -56,6 +61,9 @@ def test_a_saved_session_comes_back_whole(make_window, meshes, spectra, qtbot, t
     for saved, now in zip(cameras_of(first), cameras_of(second)):
         for field in ("position", "focal_point", "view_up"):
             assert np.allclose(getattr(saved, field), getattr(now, field))
+    assert s2.correspondence_path == str(truth)
+    assert np.array_equal(s2.correspondence.source_of_target, s1.correspondence.source_of_target)
+    assert s2.summary()["true"] == 43 == s1.summary()["true"]
     assert np.array_equal(s2.matches.indices, s1.matches.indices)
     assert np.allclose(s2.distances[0], s1.distances[0])
 

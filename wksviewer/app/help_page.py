@@ -48,7 +48,7 @@ HELP_SECTIONS = (
      "their descriptors, drawn as lines between the meshes (Fig. 7). With a known "
      "correspondence each line is judged by its geodesic error (green within 0.05·√area, "
      "orange within 0.15·√area, red beyond); pairs whose vertex of A has no known "
-     "counterpart (a hole, say) are drawn plain and counted as not judged."),
+     "counterpart (a hole, say) are drawn plain blue and counted as not judged."),
     ("Perturb",
      "Makes B from A with one of the SHREC 2010 transformations (noise, holes, topology, "
      "sampling, scale, …) at strength 1–5, with its ground truth: the pick's true "
