@@ -80,7 +80,8 @@ def _check_outputs(folder: Path, out: Path, paths, spectra, tmp_path, kinds=("wk
             with np.load(out / name) as data:
                 np.testing.assert_allclose(data["evals_A"], single_evals, rtol=1e-10)
                 library = compute_descriptors([spectrum], kind, grid=grid.for_kind(kind))
-                np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-7,
+                # the batch's φ went through the cache (float32 on disk: 1e-7 relative)
+                np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-6,
                                            atol=1e-12)
                 assert str(data["kind"]) == kind
                 batch_arrays = {key: data[key] for key in data.files}
@@ -253,7 +254,8 @@ def test_a_worker_killed_mid_run_and_the_batch_still_completes(cluster, tmp_path
         with np.load(out / f"{path.relative_to(folder).as_posix()}.npz") as data:
             np.testing.assert_allclose(data["evals_A"], spectrum.evals, rtol=1e-10)
             library = compute_descriptors([spectrum], "wks", grid=grid.energy)
-            np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-7, atol=1e-12)
+            # φ through the cache: float32 on disk
+            np.testing.assert_allclose(data["A"], library.values[0], rtol=1e-6, atol=1e-12)
     # the nanny replaced the killed worker: the cluster has two again for the next test
     cluster.client.wait_for_workers(2, timeout=60)
     assert killed not in cluster.worker_pids().values()

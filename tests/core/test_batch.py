@@ -148,7 +148,8 @@ def test_jobs_write_the_descriptors_file_and_fail_as_one_row(tmp_path, meshes, s
     done = descriptor_job(str(tmp_path / "m.ply"), row, grid, outputs, str(cache))
     assert done.ok, done.error
     with np.load(outputs["wks"]) as data:
-        np.testing.assert_allclose(data["A"], wks(spectra[0], grid.energy), rtol=1e-10,
+        # the job's φ went through the cache, which stores it as float32 (relative 1e-7)
+        np.testing.assert_allclose(data["A"], wks(spectra[0], grid.energy), rtol=1e-6,
                                    atol=1e-14)
         np.testing.assert_array_equal(data["energies"], grid.energy.energies)
         assert str(data["kind"]) == "wks" and data["evals_A"].shape == (K,)

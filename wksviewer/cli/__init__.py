@@ -2,9 +2,9 @@
 
 ``wksviewer`` alone opens the app on the bundled demo; ``wksviewer A.obj [B.ply]`` opens the
 app on those files; sub-commands run the headless jobs (one module each: :mod:`.descriptors`,
-:mod:`.batch`, :mod:`.eval`, :mod:`.perturb`, :mod:`.paper`; :mod:`.view` opens the app). This
-module builds the parser from them; they import only :mod:`._common` and the core (and
-:mod:`.paper` the figures' package), never this module.
+:mod:`.batch`, :mod:`.eval`, :mod:`.perturb`, :mod:`.paper`, :mod:`.cache`; :mod:`.view` opens
+the app). This module builds the parser from them; they import only :mod:`._common` and the
+core (and :mod:`.paper` the figures' package), never this module.
 
 Errors are one line, ``wksviewer: error: FILE: what is wrong``, with exit status 2;
 Ctrl-C cancels a running job (exit status 130).
@@ -15,14 +15,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import batch, descriptors, eval, paper, perturb
+from . import batch, cache, descriptors, eval, paper, perturb
 from ._common import CommandError
 from .view import run_view
 
 __all__ = ["main", "COMMANDS"]
 
 #: The sub-command modules, in the order ``--help`` lists them; each has ``register(sub)``.
-COMMANDS = (descriptors, batch, eval, perturb, paper)
+COMMANDS = (descriptors, batch, eval, perturb, paper, cache)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -15,7 +15,8 @@ from typing import Optional
 
 import numpy as np
 
-from .cache import cache_dir, cache_key, read_spectrum, remove_stale_temporaries, write_spectrum
+from .cache import (EVECS_DTYPE, cache_dir, cache_key, prune, read_spectrum,
+                    remove_stale_temporaries, size_limit, write_spectrum)
 from .eigen import solve_lowest
 from .laplacian import build_operators
 from .mesh import Mesh
@@ -119,8 +120,10 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     solver : str
         See :func:`wksviewer.core.eigen.solve_lowest`.
     cache : bool or path
-        ``True`` uses :func:`~wksviewer.core.cache.cache_dir`, a path uses that folder,
-        ``False`` disables it.
+        ``True`` uses :func:`~wksviewer.core.cache.cache_dir` (capped at
+        :func:`~wksviewer.core.cache.size_limit`, least recently used spectra removed first),
+        a path uses that folder (not capped), ``False`` disables it. With a cache the
+        eigenvectors are rounded to float32, as stored, also on the run that computes them.
     progress : callable(fraction, message), optional
     cancel : callable() -> bool, optional
         Checked often; a True makes the call raise :class:`~wksviewer.core.progress.Cancelled`.
@@ -161,12 +164,18 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     evecs = evecs * np.where(peak < 0, -1.0, 1.0)
     full = np.zeros((mesh.n_vertices, evecs.shape[1]))
     full[used] = evecs
+    if folder is not None:
+        # what the cache keeps (float32 φ), so that this run and the next, read from the
+        # cache, give the same numbers
+        full = full.astype(EVECS_DTYPE).astype(np.float64)
     full_mass = np.zeros(mesh.n_vertices)
     full_mass[used] = mass
     spectrum = Spectrum(evals, full, full_mass, c, operators.laplacian, operators.reason,
                         solver_used, mesh.hash, area)
     if folder is not None:
         write_spectrum(path, key, spectrum)
+        if cache is True:  # the user's cache folder is capped; a folder given is the caller's
+            prune(folder, size_limit(), keep=[path])
     _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian)
     return spectrum
 
