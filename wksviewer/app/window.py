@@ -12,14 +12,15 @@ import logging
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
 from qtpy.QtCore import QPoint, QSettings, Qt, QTimer
-from qtpy.QtGui import QAction, QImage, QKeySequence, QPainter, QPixmap
+from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMainWindow, QMenu,
                             QMessageBox, QVBoxLayout, QWidget)
 
+from .cache_dialog import install_cache_menu
 from .docks import DOCKS
 from .examples import install_examples_menu
+from .export_menu import install_export_menu
 from .help_page import show_about, show_help
 from .job_bar import WARNING_MS, JobBar
 from .layout import DEFAULT_SIZE, DockLayout
@@ -85,6 +86,8 @@ class MainWindow(QMainWindow):
         self._build_actions()
         self._build_menus()
         self.examples_menu = install_examples_menu(self)
+        self.export_menu = install_export_menu(self)  # File → Export ▸, screenshots
+        self.cache_action = install_cache_menu(self)  # Tools → Spectrum cache…
         self.docks: list[QDockWidget] = []
         self._add_docks(DOCKS if docks is None else docks)
         self._connect_session()
@@ -587,38 +590,13 @@ class MainWindow(QMainWindow):
                                          "dialog)", 15000)
         box.open()
 
-    def grab_window(self) -> QImage:
-        """The whole window as an image, with the 3D viewports painted in (a plain widget
-        grab leaves the OpenGL area empty on many systems)."""
-        self._render_now()
-        pixmap: QPixmap = self.grab()
-        image = np.ascontiguousarray(self.scene.screenshot())
-        h, w = image.shape[:2]
-        rendered = QImage(image.data, w, h, 3 * w, QImage.Format_RGB888).copy()
-        painter = QPainter(pixmap)
-        origin = self.viewports.mapTo(self, QPoint(0, 0))
-        ratio = pixmap.devicePixelRatio()
-        size = self.viewports.size()
-        painter.drawImage(origin.x(), origin.y(),
-                          rendered.scaled(int(size.width() * ratio), int(size.height() * ratio)))
-        painter.end()
-        return pixmap.toImage()
-
-    def save_screenshot(self, path: str) -> bool:
-        if not str(path).lower().endswith(".png"):
-            path = f"{path}.png"
-        ok = self.grab_window().save(str(path), "PNG")
-        if ok:
-            self.statusBar().showMessage(f"saved {path}", 5000)
-        else:
-            self.show_error(f"{path}: cannot write the screenshot (is the folder writable?)")
-        return ok
+    def save_screenshot(self, path: str, target: str = "window", scale: int = 1) -> bool:
+        """A PNG of the window (or viewport "A"/"B") at ``scale`` × its size (written atomically)."""
+        path = str(path) if str(path).lower().endswith(".png") else f"{path}.png"
+        return self.export_menu.save_screenshot(path, target, scale)
 
     def screenshot_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save screenshot", "wksviewer.png",
-                                              "PNG image (*.png)")
-        if path:
-            self.save_screenshot(path)
+        self.export_menu.screenshot_dialog("window")
 
     def shortcut_table(self) -> list[tuple[str, str]]:
         """(keys, what) for every action with a shortcut — the Help → Shortcuts list."""

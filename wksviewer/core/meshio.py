@@ -12,6 +12,7 @@ import os
 import stat
 import warnings
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -356,7 +357,8 @@ MESH_FORMATS = (".ply", ".obj", ".off")
 
 
 def write_mesh(path, mesh: Mesh, *, float32: bool = False,
-               comment: str = "written by wksviewer") -> Path:
+               comment: str = "written by wksviewer", vertex_colors=None,
+               vertex_values: Optional[dict] = None) -> Path:
     """Write a mesh so that it re-loads to exactly the same arrays, in the same vertex order.
 
     PLY is binary little-endian with double coordinates (trimesh's exporter writes float32,
@@ -369,6 +371,10 @@ def write_mesh(path, mesh: Mesh, *, float32: bool = False,
         PLY only: float coordinates, for vertices that are float32 values already (the demo).
     comment : str
         One line put in the file's header (PLY, OBJ).
+    vertex_colors : (n, 3) uint8, optional
+        PLY only: ``red green blue`` per vertex (what most viewers show).
+    vertex_values : dict of name → (n,) float, optional
+        PLY only: one more ``double`` property per vertex for each (e.g. ``distance``).
 
     Returns
     -------
@@ -387,18 +393,43 @@ def write_mesh(path, mesh: Mesh, *, float32: bool = False,
         raise ValueError(f"{path}: cannot write {suffix or 'files without an extension'}; "
                          f"use one of {', '.join(MESH_FORMATS)}")
     vertices, faces = mesh.vertices, mesh.faces
+    values = dict(vertex_values or {})
+    if suffix != ".ply" and (vertex_colors is not None or values):
+        raise ValueError(f"{path}: vertex colors and values are written to PLY only")
     if suffix == ".ply":
         kind, dtype = ("float", "<f4") if float32 else ("double", "<f8")
+        fields = [("xyz", dtype, (3,))]
+        properties = f"property {kind} x\nproperty {kind} y\nproperty {kind} z\n"
+        if vertex_colors is not None:
+            fields.append(("rgb", "u1", (3,)))
+            properties += "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+        for name in values:
+            if not name.isidentifier():
+                raise ValueError(f"{path}: {name!r} is not a PLY property name")
+            fields.append((name, "<f8"))
+            properties += f"property double {name}\n"
+        rows = np.empty(len(vertices), dtype=fields)
+        rows["xyz"] = vertices
+        if vertex_colors is not None:
+            colors = np.asarray(vertex_colors)
+            if colors.shape != (len(vertices), 3):
+                raise ValueError(f"{path}: {colors.shape} colors for {len(vertices)} vertices")
+            rows["rgb"] = colors
+        for name, column in values.items():
+            column = np.asarray(column, np.float64)
+            if column.shape != (len(vertices),):
+                raise ValueError(f"{path}: {name} has shape {column.shape} for "
+                                 f"{len(vertices)} vertices")
+            rows[name] = column
         header = (f"ply\nformat binary_little_endian 1.0\ncomment {comment}\n"
-                  f"element vertex {len(vertices)}\nproperty {kind} x\nproperty {kind} y\n"
-                  f"property {kind} z\nelement face {len(faces)}\n"
+                  f"element vertex {len(vertices)}\n{properties}element face {len(faces)}\n"
                   "property list uchar int vertex_indices\nend_header\n")
         records = np.empty(len(faces), dtype=[("count", "u1"), ("corners", "<i4", (3,))])
         records["count"] = 3
         records["corners"] = faces
         with atomic_write(path, "wb") as out:
             out.write(header.encode("ascii"))
-            out.write(np.ascontiguousarray(vertices, dtype=dtype).tobytes())
+            out.write(rows.tobytes())
             out.write(records.tobytes())
         return path
     lines = []

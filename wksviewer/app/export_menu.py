@@ -1,0 +1,367 @@
+"""File → Export ▸: the session's arrays (:mod:`.exports`), the meshes as PLY colored as on screen,
+and screenshots of the window or of one viewport at a chosen resolution.
+
+Screenshots are rendered again at the size asked for, not enlarged: the viewports through VTK's
+tiled rendering (the lines across the viewports are projected again for each tile), the rest
+of the window painted by Qt at the same scale. Every file goes through
+:func:`~wksviewer.core.files.atomic_write` and never over one of the session's inputs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import vtk
+from qtpy.QtCore import QBuffer, QByteArray, QIODevice, QPoint, QPointF
+from qtpy.QtGui import QColor, QImage, QPainter, QPen, QPixmap
+from qtpy.QtWidgets import QFileDialog, QInputDialog, QMenu
+from vtk.util.numpy_support import vtk_to_numpy
+
+from ..core.files import OutputError, atomic_write, check_output
+from .exports import (EXPORTS, ExportUnavailable, check_export_path, export_table,
+                      session_inputs, unavailable_reason, write_colored_ply, write_table)
+from .scene.viewer import SURFACE_COLOR
+from .session import SLOT_NAMES
+from .workers import ThreadJob
+
+__all__ = ["ExportMenu", "install_export_menu", "screen_colors", "viewport_image",
+           "window_image", "save_png", "SCALES", "SCREENSHOT_TARGETS"]
+
+#: The resolutions offered: multiples of the size on screen.
+SCALES = (1, 2, 3, 4)
+#: What a screenshot shows: key → menu text.
+SCREENSHOT_TARGETS = {"window": "Screenshot of the window…", "A": "Screenshot of viewport A…",
+                      "B": "Screenshot of viewport B…"}
+
+
+def screen_colors(scene, slot: int) -> np.ndarray:
+    """(n, 3) uint8: the color each vertex of the mesh in ``slot`` has on screen before
+    lighting: its distance through the scene's lookup table (colormap, range and log or
+    linear scale), or the plain surface color where the surface shows no distances."""
+    surface, actor = scene.surfaces[slot], scene.surface_actors[slot]
+    if surface is None:
+        raise ExportUnavailable(f"no mesh in {SLOT_NAMES[slot]}")
+    n = surface.n_points
+    if not actor.GetMapper().GetScalarVisibility() or "distance" not in surface.point_data:
+        plain = np.array([int(SURFACE_COLOR[i:i + 2], 16) for i in (1, 3, 5)], np.uint8)
+        return np.tile(plain, (n, 1))
+    values = vtk.vtkDoubleArray()
+    values.DeepCopy(surface.point_data.VTKObject.GetArray("distance"))
+    colors = scene.lut.MapScalars(values, vtk.VTK_COLOR_MODE_MAP_SCALARS, -1)
+    return vtk_to_numpy(colors)[:, :3].astype(np.uint8).copy()
+
+
+def _line_sets(scene) -> list:
+    """The scene's sets of lines across the viewports, in drawing order."""
+    return [lines for lines in (scene.best_line, scene.pick_lines, scene.match_lines)
+            if lines.n_lines and lines.visible]
+
+
+def _line_colors(lines) -> np.ndarray:
+    """(m, 3) uint8: the color of each line of a :class:`~.scene.lines.CrossLines` as VTK
+    draws it (one color, colors given, or scalars through its lookup table)."""
+    mapper, m = lines.actor.GetMapper(), lines.n_lines
+    scalars = lines.poly.GetCellData().GetScalars()
+    if not mapper.GetScalarVisibility() or scalars is None:
+        rgb = np.array(lines.actor.GetProperty().GetColor()) * 255
+        return np.tile(np.round(rgb).astype(np.uint8), (m, 1))
+    if scalars.GetNumberOfComponents() == 3 and scalars.GetDataType() == vtk.VTK_UNSIGNED_CHAR:
+        return vtk_to_numpy(scalars).reshape(-1, 3).astype(np.uint8)
+    colors = mapper.GetLookupTable().MapScalars(scalars, vtk.VTK_COLOR_MODE_MAP_SCALARS, -1)
+    return vtk_to_numpy(colors)[:, :3].astype(np.uint8)
+
+
+def _paint_lines(image: QImage, scene, scale: int) -> None:
+    """Draw the lines across the viewports onto ``image`` (the render window at ``scale``):
+    VTK's tiled rendering shifts 2D actors by each tile's offset, which would lose them."""
+    height = image.height()
+    painter = QPainter(image)
+    painter.setRenderHint(QPainter.Antialiasing)
+    for lines in _line_sets(scene):
+        points = lines.end_points() * scale
+        colors = _line_colors(lines)
+        width = lines.actor.GetProperty().GetLineWidth() * scale
+        for (start, end), color in zip(points, colors):
+            pen = QPen(QColor(int(color[0]), int(color[1]), int(color[2])))
+            pen.setWidthF(width)
+            painter.setPen(pen)
+            painter.drawLine(QPointF(start[0], height - start[1]),
+                             QPointF(end[0], height - end[1]))
+    painter.end()
+
+
+def _render_window_image(scene, scale: int) -> QImage:
+    """The render window rendered at ``scale`` times its size, as on screen: in tiles by VTK
+    (the lines across the viewports hidden there, painted afterwards at that scale)."""
+    scene.render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(scene.plotter.ren_win)
+    grab.SetScale(int(scale), int(scale))
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.ShouldRerenderOn()
+    hidden = _line_sets(scene) if scale > 1 else []
+    opacities = [lines.actor.GetProperty().GetOpacity() for lines in hidden]
+    caption = scene.scalar_title.GetTextProperty()
+    try:
+        for lines in hidden:
+            lines.actor.GetProperty().SetOpacity(0.0)
+        caption.Modified()  # its text is drawn again at the tiles' resolution, not reused
+        grab.Update()
+    finally:
+        for lines, opacity in zip(hidden, opacities):
+            lines.actor.GetProperty().SetOpacity(opacity)
+        caption.Modified()
+    output = grab.GetOutput()
+    width, height, _ = output.GetDimensions()
+    pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
+    scene.render()  # back to the window's own size for the screen (and the lines' 1× ends)
+    image = _qimage(np.ascontiguousarray(pixels[::-1, :, :3]))
+    if hidden:
+        _paint_lines(image, scene, scale)
+    return image
+
+
+def viewport_image(scene, slot: int, scale: int = 1) -> QImage:
+    """Viewport ``slot`` (0 = A, 1 = B) with its part of the overlay (lines,
+    color bar) at ``scale`` times its size on screen."""
+    image = _render_window_image(scene, scale)
+    height, width = image.height(), image.width()
+    x0, y0, x1, y1 = scene.renderers[slot].GetViewport()
+    # rows run top to bottom here, the viewport's y bottom to top
+    top, bottom = round((1 - y1) * height), round((1 - y0) * height)
+    left, right = round(x0 * width), round(x1 * width)
+    return image.copy(left, top, right - left, bottom - top)
+
+
+def _qimage(pixels: np.ndarray) -> QImage:
+    h, w = pixels.shape[:2]
+    pixels = np.ascontiguousarray(pixels)
+    return QImage(pixels.data, w, h, 3 * w, QImage.Format_RGB888).copy()
+
+
+def window_image(window, scale: int = 1) -> QImage:
+    """The whole window at ``scale`` times its size: Qt paints the widgets at that scale (text
+    and lines stay sharp), the viewports are rendered again at it and painted in."""
+    scene, viewports = window.scene, window.viewports
+    rendered = _render_window_image(scene, scale)
+    ratio = float(scale)
+    pixmap = QPixmap(int(window.width() * ratio), int(window.height() * ratio))
+    pixmap.setDevicePixelRatio(ratio)
+    pixmap.fill()
+    window.render(pixmap)
+    image = pixmap.toImage()
+    # the 3D part in device pixels, where the rendering has exactly that size
+    image.setDevicePixelRatio(1.0)
+    origin = viewports.mapTo(window, QPoint(0, 0))
+    painter = QPainter(image)
+    painter.drawImage(int(origin.x() * ratio), int(origin.y() * ratio), rendered)
+    painter.end()
+    return image
+
+
+def save_png(image: QImage, path, inputs=()) -> Path:
+    """Write ``image`` as a PNG at ``path`` atomically, never over one of ``inputs``.
+
+    Raises
+    ------
+    OutputError
+    """
+    path = Path(path)
+    check_output(path, inputs)
+    data = QByteArray()
+    buffer = QBuffer(data)
+    buffer.open(QIODevice.WriteOnly)
+    if not image.save(buffer, "PNG"):
+        raise OutputError(f"{path}: the image could not be encoded as PNG")
+    buffer.close()
+    with atomic_write(path, "wb") as out:
+        out.write(bytes(data))
+    return path
+
+
+def _png_path(path: str) -> str:
+    return path if path.lower().endswith(".png") else f"{path}.png"
+
+
+class ExportMenu:
+    """The File → Export ▸ submenu of ``window`` and what its entries do.
+
+    Each entry says in its status tip why it is off when the session has nothing of that
+    kind; triggered anyway (by a shortcut or a script) it says so in the status bar.
+    """
+
+    def __init__(self, window):
+        self.window = window
+        file_menu = window.menu("&File")
+        self.menu = QMenu("E&xport", file_menu)
+        self.menu.setObjectName("export-menu")
+        self.actions = {}
+        for key, title in EXPORTS.items():
+            action = self.menu.addAction(f"{title} (CSV, NPZ)…")
+            action.setObjectName(f"export-{key}")
+            action.triggered.connect(lambda _=False, key=key: self.export_dialog(key))
+            self.actions[key] = action
+        self.menu.addSeparator()
+        for slot, name in enumerate(SLOT_NAMES):
+            action = self.menu.addAction(f"Mesh {name} colored as on screen (PLY)…")
+            action.setObjectName(f"export-ply-{name}")
+            action.triggered.connect(lambda _=False, slot=slot: self.ply_dialog(slot))
+            self.actions[f"ply-{name}"] = action
+        self.menu.addSeparator()
+        for key, title in SCREENSHOT_TARGETS.items():
+            action = self.menu.addAction(title)
+            action.setObjectName(f"screenshot-{key}")
+            action.triggered.connect(lambda _=False, key=key: self.screenshot_dialog(key))
+            self.actions[f"screenshot-{key}"] = action
+        self.menu.aboutToShow.connect(self.sync)
+        screenshot = getattr(window, "screenshot_action", None)
+        if screenshot is not None:
+            file_menu.insertMenu(screenshot, self.menu)
+        else:
+            file_menu.addMenu(self.menu)
+
+    # ------------------------------------------------------------------ state
+
+    def reason(self, key: str) -> Optional[str]:
+        """Why the entry ``key`` is off, or None when it can be used."""
+        session = self.window.session
+        if key in EXPORTS:
+            return unavailable_reason(session, key)
+        if key.startswith("ply-") or key in ("screenshot-A", "screenshot-B"):
+            slot = SLOT_NAMES.index(key[-1])
+            return None if session.slots[slot].mesh is not None else \
+                f"no mesh in {SLOT_NAMES[slot]}"
+        return None
+
+    def sync(self) -> None:
+        for key, action in self.actions.items():
+            why = self.reason(key)
+            action.setEnabled(why is None)
+            action.setStatusTip(why or "")
+            action.setToolTip(why or action.text())
+        self.menu.setToolTipsVisible(True)
+
+    def _refused(self, key: str) -> bool:
+        why = self.reason(key)
+        if why is not None:
+            self.window.show_message(f"Nothing to export: {why}")
+        return why is not None
+
+    def _save_name(self, title: str, default: str, filters: str) -> str:
+        path, _ = QFileDialog.getSaveFileName(self.window, title, default, filters)
+        return path
+
+    # ------------------------------------------------------------------ the entries
+
+    def export_dialog(self, key: str) -> None:
+        if self._refused(key):
+            return
+        path = self._save_name(f"Export {EXPORTS[key].lower()}", f"wksviewer-{key}.csv",
+                               "CSV table (*.csv);;NumPy arrays (*.npz)")
+        if path:
+            self.export(key, path)
+
+    def export(self, key: str, path: str, wait: bool = False) -> Optional[ThreadJob]:
+        """Write export ``key`` to ``path`` in a background job (progress and Cancel in the
+        status bar); a refused path or an empty session is one message, no job."""
+        window = self.window
+        try:
+            table = export_table(window.session, key)
+            path = check_export_path(path, window.session)
+        except (ExportUnavailable, OutputError) as exc:
+            window.show_error(str(exc))
+            return None
+        inputs = session_inputs(window.session)
+        job = ThreadJob(f"export {table.name}",
+                        lambda progress, cancel: write_table(path, table, inputs, progress, cancel),
+                        parent=window)
+        job.succeeded.connect(lambda written: window.show_message(f"saved {written}"))
+        job.failed.connect(lambda text: window.show_error(f"{path}: {text}"))
+        window.run_job(job, f"exporting {table.name}")
+        if wait:
+            job.wait()
+        return job
+
+    def ply_dialog(self, slot: int) -> None:
+        if self._refused(f"ply-{SLOT_NAMES[slot]}"):
+            return
+        path = self._save_name(f"Export mesh {SLOT_NAMES[slot]} colored as on screen",
+                               f"wksviewer-{SLOT_NAMES[slot]}.ply", "PLY mesh (*.ply)")
+        if path:
+            self.export_ply(slot, path)
+
+    def _write(self, path: str, write) -> bool:
+        """Run ``write()`` (which returns what to add to "saved PATH"); a refused path or a
+        failed write is one message naming the file, never a traceback."""
+        window = self.window
+        try:
+            detail = write()
+        except (ExportUnavailable, OutputError, ValueError) as exc:
+            window.show_error(str(exc))
+            return False
+        except OSError as exc:
+            window.show_error(f"{path}: cannot be written ({exc.strerror or exc})")
+            return False
+        window.show_message(f"saved {path}{detail}")
+        return True
+
+    def export_ply(self, slot: int, path: str) -> bool:
+        """Mesh ``slot`` as PLY with the colors it has on screen (and its distances)."""
+        session = self.window.session
+
+        def write():
+            mesh = session.slots[slot].mesh
+            if mesh is None:
+                raise ExportUnavailable(f"no mesh in {SLOT_NAMES[slot]}")
+            write_colored_ply(path, mesh, screen_colors(self.window.scene, slot),
+                              session.distances[slot], inputs=session_inputs(session))
+            return ""
+
+        return self._write(path, write)
+
+    def screenshot_sizes(self, target: str) -> list[tuple[int, int]]:
+        """(width, height) in pixels of a screenshot of ``target`` at each of :data:`SCALES`."""
+        window = self.window
+        if target == "window":
+            return [(window.width() * s, window.height() * s) for s in SCALES]
+        x0, y0, x1, y1 = window.scene.renderers[SLOT_NAMES.index(target)].GetViewport()
+        width, height = window.scene.plotter.ren_win.GetSize()
+        return [(round(x1 * width * s) - round(x0 * width * s),
+                 round((1 - y0) * height * s) - round((1 - y1) * height * s)) for s in SCALES]
+
+    def screenshot_dialog(self, target: str = "window") -> None:
+        if self._refused(f"screenshot-{target}"):
+            return
+        sizes = self.screenshot_sizes(target)
+        items = [f"{w} × {h} pixels ({s}× the screen)" for s, (w, h) in zip(SCALES, sizes)]
+        choice, ok = QInputDialog.getItem(self.window, "Screenshot resolution",
+                                          "Resolution:", items, 0, False)
+        if not ok:
+            return
+        scale = SCALES[items.index(choice)]
+        name = "wksviewer.png" if target == "window" else f"wksviewer-{target}.png"
+        path = self._save_name("Save screenshot", name, "PNG image (*.png)")
+        if path:
+            self.save_screenshot(_png_path(path), target, scale)
+
+    def save_screenshot(self, path: str, target: str = "window", scale: int = 1) -> bool:
+        """Save a PNG of ``target`` ("window", "A" or "B") at ``scale`` times its size."""
+        window = self.window
+
+        def write():
+            if target == "window":
+                image = window_image(window, scale)
+            else:
+                image = viewport_image(window.scene, SLOT_NAMES.index(target), scale)
+            save_png(image, path, session_inputs(window.session))
+            return f" ({image.width()} × {image.height()})"
+
+        return self._write(path, write)
+
+
+def install_export_menu(window) -> ExportMenu:
+    """Add File → Export ▸ to ``window`` (before its screenshot entry) and return it."""
+    return ExportMenu(window)
