@@ -410,6 +410,27 @@ def test_eigenpairs_fewer_truncate_more_recompute(two, qtbot):
     assert window.session.counts["spectra"] == spectra + 2
 
 
+def test_two_spectra_run_side_by_side_with_one_thread_each(two, qtbot, monkeypatch):
+    """Two meshes' spectra start together, each solver process with workers.PAIR_THREADS
+    BLAS threads (bench_spectrum --pair: the least total time on two cores); a mesh alone
+    keeps them all."""
+    monkeypatch.setattr(workers, "SUBPROCESS_MIN_VERTICES", 100)  # the solver processes
+    # (N values no other test asks for: the run's cache must not answer)
+    window = two
+    steer(window).eigenpairs_box.setValue(333)
+    jobs = [j for j in window.jobs if j.kind is JobKind.SPECTRUM]
+    assert len(jobs) == 2 and {j.threads for j in jobs} == {workers.PAIR_THREADS}
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    assert all(job.in_subprocess and job.outcome == "succeeded" for job in jobs)
+    assert all(slot.spectrum.k == 333 for slot in window.session.slots)
+    window.put_mesh(1, None)
+    steer(window).eigenpairs_box.setValue(337)
+    (alone,) = [j for j in window.jobs if j.kind is JobKind.SPECTRUM]
+    assert alone.threads is None
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    assert window.session.slots[0].spectrum.k == 337
+
+
 def test_a_jobs_warning_reaches_the_status_bar_and_finished_jobs_are_released(make_window,
                                                                               qtbot, meshes):
     import gc

@@ -99,6 +99,34 @@ def test_the_solver_process_relays_its_warnings(monkeypatch, tmp_path):
                                                    "back to eigsh")
 
 
+def test_the_solver_process_keeps_to_its_thread_limit(monkeypatch, tmp_path):
+    """Beside another spectrum the child solves with the BLAS threads it is given (the fast
+    solver then runs its two-thread steps in one); without a limit with all of them."""
+    import queue
+
+    import wksviewer.core as core
+    from wksviewer.app._spectrum_process import spectrum_child
+    from wksviewer.core.eigen.threads import blas_threads
+
+    mesh = mesh_from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                            [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], name="tet")
+    real, seen = core.compute_spectrum, []
+
+    def counting_solve(*args, **kwargs):
+        seen.append(blas_threads())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(core, "compute_spectrum", counting_solve)
+    for threads in (1, None):
+        channel = queue.Queue()
+        spectrum_child(channel, mesh, 2, False, str(tmp_path), threads)
+        messages = []
+        while not channel.empty():
+            messages.append(channel.get())
+        assert messages[-1][0] == "done"
+    assert seen == [1, blas_threads()]
+
+
 def test_a_thread_jobs_warning_comes_out_as_warned_and_others_print_as_before(qtbot, recwarn):
     import warnings
 

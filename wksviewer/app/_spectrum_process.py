@@ -31,10 +31,14 @@ def receive(light, path: str):
     return dataclasses.replace(light, evecs=evecs)
 
 
-def spectrum_child(queue, mesh, k: int, cache, folder: str) -> None:
+def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> None:
     """Compute ``compute_spectrum(mesh, k)`` and put progress and the result on ``queue``;
-    the eigenvectors go to ``folder/evecs.npy``."""
+    the eigenvectors go to ``folder/evecs.npy``. ``threads``: at most this many BLAS threads
+    (the solver then runs its own two-thread steps in one), e.g. 1 while another spectrum is
+    computed beside it."""
     try:
+        from threadpoolctl import threadpool_limits
+
         from ..core import compute_spectrum
 
         last = [0.0, -1.0]
@@ -53,7 +57,8 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str) -> None:
         # nothing else, so swapping the hook upsets no other thread
         with warnings.catch_warnings():
             warnings.showwarning = relay
-            spectrum = compute_spectrum(mesh, k, cache=cache, progress=progress)
+            with threadpool_limits(threads):  # (None: no limit)
+                spectrum = compute_spectrum(mesh, k, cache=cache, progress=progress)
         path = os.path.join(folder, EVECS_FILE)
         np.save(path, spectrum.evecs)
         queue.put(("done", dataclasses.replace(spectrum, evecs=np.zeros((0, 0))), path))

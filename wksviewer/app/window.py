@@ -30,7 +30,7 @@ from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
-from .workers import Job, JobKind, ThreadJob, spectrum_job
+from .workers import PAIR_THREADS, Job, JobKind, ThreadJob, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER"]
 
@@ -428,9 +428,11 @@ class MainWindow(QMainWindow):
                               "parameters)", 10000)
         self.start_spectrum(slot)
 
-    def start_spectrum(self, slot: int) -> Optional[Job]:
+    def start_spectrum(self, slot: int, paired: bool = False) -> Optional[Job]:
         """Compute the spectrum of the mesh in ``slot`` in the background (or return the job
-        already computing it)."""
+        already computing it). Beside another mesh's spectrum (running, about to start:
+        ``paired``, or to follow a read still running for the other slot), its solver process
+        takes :data:`~.workers.PAIR_THREADS` BLAS threads."""
         mesh = self.session.slots[slot].mesh
         if mesh is None:
             return None
@@ -440,8 +442,13 @@ class MainWindow(QMainWindow):
                 if job.k == k:
                     return job  # the same mesh in both slots: one job fills both
                 job.cancel()
+        paired = paired or any(
+            job.running and (job.kind is JobKind.SPECTRUM and job.mesh_hash != mesh.hash
+                             or job.kind is JobKind.LOAD and job.slot != slot)
+            for job in self.jobs)
         job = spectrum_job(mesh, k, f"{SLOT_NAMES[slot]}: spectrum of {mesh.name} ({k} "
-                                    "eigenpairs)", slot=slot, parent=self)
+                                    "eigenpairs)", slot=slot, parent=self,
+                           threads=PAIR_THREADS if paired else None)
         job.succeeded.connect(self._on_spectrum)
         job.failed.connect(self.show_error)
         job.cancelled.connect(lambda mesh=mesh, k=k: self._on_spectrum_cancelled(mesh, k))
@@ -475,9 +482,11 @@ class MainWindow(QMainWindow):
                 self.show_message(", ".join(notes), 6000)
 
     def _start_missing_spectra(self) -> None:
-        for slot in (0, 1):
-            if self.session.needs_spectrum(slot):
-                self.start_spectrum(slot)
+        needed = [slot for slot in (0, 1) if self.session.needs_spectrum(slot)]
+        # two meshes: both spectra at once, one thread each (see workers.PAIR_THREADS)
+        paired = len({self.session.slots[slot].mesh.hash for slot in needed}) > 1
+        for slot in needed:
+            self.start_spectrum(slot, paired)
 
     @property
     def jobs(self) -> list[Job]:

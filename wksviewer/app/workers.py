@@ -43,7 +43,7 @@ from ..core.correspondence import CorrespondenceError
 from ..core.eigen import DENSE_LIMIT
 
 __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "ProcessJob",
-           "plain_error", "SUBPROCESS_MIN_VERTICES"]
+           "plain_error", "SUBPROCESS_MIN_VERTICES", "PAIR_THREADS"]
 
 log = logging.getLogger(__name__)
 
@@ -277,17 +277,20 @@ class ThreadJob(Job):
 # ---------------------------------------------------------------- spectra
 
 def _run_process(mesh, k: int, cache, report: Callable, cancel: threading.Event, label: str,
-                 started: Callable = lambda process: None, warn: Callable = lambda text: None):
-    """Compute a spectrum in a spawned child (see :mod:`._spectrum_process`); returns
-    (outcome, payload). Setting ``cancel`` terminates the child."""
+                 started: Callable = lambda process: None, warn: Callable = lambda text: None,
+                 threads: Optional[int] = None):
+    """Compute a spectrum in a spawned child (see :mod:`._spectrum_process`) with at most
+    ``threads`` BLAS threads; returns (outcome, payload). Setting ``cancel`` terminates the
+    child."""
     folder = tempfile.mkdtemp(prefix="wksviewer-spectrum-")  # the child's eigenvectors
     try:
-        return _supervise(folder, mesh, k, cache, report, cancel, label, started, warn)
+        return _supervise(folder, mesh, k, cache, report, cancel, label, started, warn,
+                          threads)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn):
+def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, threads=None):
     from ._spectrum_process import receive, spectrum_child
 
     context = multiprocessing.get_context("spawn")
@@ -295,7 +298,8 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn):
     report(0.0, "starting the solver process")
     try:
         process = context.Process(target=spectrum_child, name=f"wksviewer {label}",
-                                  args=(channel, mesh, int(k), cache, folder), daemon=True)
+                                  args=(channel, mesh, int(k), cache, folder, threads),
+                                  daemon=True)
         process.start()
     except BaseException as exc:  # noqa: BLE001
         return "failed", plain_error(exc, label)
@@ -356,6 +360,9 @@ class SpectrumJob(Job):
     Attributes
     ----------
     k : int
+    threads : int or None
+        At most this many BLAS threads in the child process (None: all); see
+        :data:`PAIR_THREADS`.
     in_subprocess : bool
         The solve runs in a child process.
     process : multiprocessing.Process or None
@@ -363,9 +370,10 @@ class SpectrumJob(Job):
     """
 
     def __init__(self, label: str, mesh, k: int, cache=True, slot: Optional[int] = None,
-                 parent: Optional[QObject] = None):
+                 parent: Optional[QObject] = None, threads: Optional[int] = None):
         super().__init__(label, JobKind.SPECTRUM, slot, mesh.hash, parent)
         self._mesh, self.k, self._cache = mesh, int(k), cache
+        self.threads = threads
         self.in_subprocess = False
         self.process = None
 
@@ -387,16 +395,26 @@ class SpectrumJob(Job):
                 self.process = process
 
             return _run_process(mesh, k, cache, self._report, self._cancel, self.label, started,
-                                self._warn)
+                                self._warn, self.threads)
         return _run_work(lambda p, c: compute_spectrum(mesh, k, cache=cache, progress=p,
                                                        cancel=c),
                          self._report, self.is_cancelled, self.label)
 
 
+#: BLAS threads of each solver process when two spectra are computed at once (the usual
+#: pair). On two cores, two one-thread processes side by side finish first (bench_spectrum
+#: --pair, quiet, a closed and a cut-open torus, k = 300: 20k: 4.3 s against 5.7 s for two
+#: two-thread processes at once and 6.1 s one after the other; 50k: 9.5 s against 11.0 and
+#: 13.1 s): the solver keeps two cores busy only part of the time, and two processes fill
+#: each other's gaps without two threads' waiting on each other.
+PAIR_THREADS = 1
+
+
 def spectrum_job(mesh, k: int, label: str, cache=True, slot: Optional[int] = None,
-                 parent: Optional[QObject] = None) -> SpectrumJob:
-    """The spectrum of ``mesh`` with ``k`` eigenpairs. Result: :class:`~wksviewer.core.Spectrum`."""
-    return SpectrumJob(label, mesh, k, cache, slot, parent)
+                 parent: Optional[QObject] = None, threads: Optional[int] = None) -> SpectrumJob:
+    """The spectrum of ``mesh`` with ``k`` eigenpairs (a child process with at most
+    ``threads`` BLAS threads). Result: :class:`~wksviewer.core.Spectrum`."""
+    return SpectrumJob(label, mesh, k, cache, slot, parent, threads)
 
 
 # ---------------------------------------------------------------- any work in a child process
