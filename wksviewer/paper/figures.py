@@ -239,7 +239,9 @@ def figure_1(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
     d = chosen.distances
     numbers = {"alike": [a1, a2], "unlike": [u1, u2], **{f"distance {k}": v
                                                         for k, v in d.items()}}
-    verdict = (f"Yes: the alike pair's WKS differ by {d['alike low']:.3g} (eq. 11) over the small "
+    holds = d["alike low"] < d["median low"] < d["unlike low"] and d["alike high"] > d["alike low"]
+    verdict = (f"{'Yes' if holds else 'No'}: the alike pair's WKS differ by {d['alike low']:.3g} "
+               "(eq. 11) over the small "
                f"energies, {d['alike low'] / d['median low']:.0%} of a typical pair of feature "
                f"points, and by {d['alike high']:.3g} over the large ones; the unlike pair "
                f"already by {d['unlike low']:.3g} over the small energies "
@@ -297,7 +299,9 @@ def figure_2(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
     name = _save(figure, out, f"fig2-{dataset.key}.png")
     mass = bench.spectrum(mesh).mass
     sums = [float(mass @ f) for f in fields]
-    verdict = (f"Yes: red marks where a particle of that energy is most likely found; at the "
+    holds = all(abs(total - 1.0) < 1e-6 for total in sums) and maxima[1] > maxima[0]
+    verdict = (f"{'Yes' if holds else 'Partly'}: red marks where a particle of that energy is "
+               "most likely found; at the "
                f"small energy the field varies over the whole shape ({maxima[0]} local maxima), "
                f"at the large one it picks out fine detail ({maxima[1]} maxima). Each field "
                f"integrates to {sums[0]:.4f} and {sums[1]:.4f} over the unit-area surface "
@@ -414,11 +418,22 @@ def figure_4(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
     name = _save(figure, out, f"fig4-{dataset.key}.png")
     ranks = {kind: [numbers[f"{kind} point {i}"]["rank"] + 1 for i in (1, 2)]
              for kind in descriptors}
-    verdict = ("The WKS curves keep their bumps at every energy while both HKS curves are "
-               "smooth decays dominated by the smallest eigenvalues; the true point after the "
-               f"deformation ranks {ranks['wks'][0]} and {ranks['wks'][1]} among B's vertices "
-               f"with the WKS, against {ranks['hks'][0]} and {ranks['hks'][1]} (HKS) and "
-               f"{ranks['shks'][0]} and {ranks['shks'][1]} (scaled HKS).")
+    wks = descriptors["wks"]
+    peaks = []
+    for row, p in enumerate(points):
+        change = np.abs(wks.values[1][p] - wks.values[0][p])
+        peak = int(np.argmax(change))
+        numbers[f"wks point {row + 1}"]["largest change at e"] = float(wks.axis[peak])
+        peaks.append(f"e = {wks.axis[peak]:.2f}")
+    best = all(ranks["wks"][i] <= min(ranks["hks"][i], ranks["shks"][i]) for i in (0, 1))
+    verdict = (f"{'Yes' if best else 'Partly'}: the WKS of both points before and after differ "
+               f"at some energies and agree at others (most at {' and '.join(peaks)} of "
+               f"{wks.axis[0]:.2f} … {wks.axis[-1]:.2f}), which says on which scales the shape "
+               "changed, while both HKS curves are smooth decays that nearly coincide; the true "
+               f"point after the deformation ranks {ranks['wks'][0]} and {ranks['wks'][1]} "
+               f"among B's vertices with the WKS, against {ranks['hks'][0]} and "
+               f"{ranks['hks'][1]} (HKS) and {ranks['shks'][0]} and {ranks['shks'][1]} (scaled "
+               "HKS)" + ("." if best else ": the WKS does not rank both best here."))
     live = LiveView((LiveSlot(shape.poses[0]), LiveSlot(shape.poses[others[0]])),
                     {"kind": "wks"}, (0, points[0]), ("teaching-signature",),
                     note="switch the descriptor in the Steer dock to see the HKS curves; pick "
@@ -601,8 +616,8 @@ def figure_7(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
                f"within {FAIR_ERROR:g}": fair, "median error": float(np.median(errors))}
     verdict = (f"{'Yes' if fair >= 0.75 else 'Partly'}: of {len(matching)} matched feature "
                f"points {good:.0%} land within {GOOD_ERROR:g}·√area of the true correspondent and "
-               f"{fair:.0%} within {FAIR_ERROR:g} (median error {np.median(errors):.3f}); the "
-               "misses are mostly the left–right swaps an intrinsic descriptor cannot tell apart.")
+               f"{fair:.0%} within {FAIR_ERROR:g} (median error {np.median(errors):.3f} "
+               "·√area; red lines are the misses).")
     live = LiveView((LiveSlot(shape.poses[0]), LiveSlot(shape.poses[others[0]])), {"kind": "wks"},
                     None, ("match",), note="press Match in the Match dock (40 feature points)")
     return FigureResult(7, dataset.key, name, [shape.poses[0].label, shape.poses[others[0]].label],
