@@ -72,6 +72,11 @@ HELP_SECTIONS = (
      "The eigenvalues of both meshes on a log scale, and the band-pass filters the WKS puts on "
      "them at the current σ beside the low-pass filters of the HKS: why the WKS separates "
      "scales that the HKS mixes."),
+    ("Paper (Help → Reproduce the paper's figures…)",
+     "The paper's figures made by `wksviewer paper`'s code on the bundled demo (and a data "
+     "folder, if given), into a folder with an index.html that sets our numbers beside the "
+     "paper's; Show live opens a figure's view here: its meshes in A and B, its parameters, "
+     "its pick, and the docks that show it in front."),
     ("Files",
      "File → Save session… keeps the meshes (where they come from), the parameters, the pick "
      "and the cameras in a small JSON file that File → Open session… or `wksviewer "
