@@ -9,7 +9,7 @@ import numpy as np
 
 from .threads import serial_blas
 
-__all__ = ["orthonormalize", "svqb", "Sweeps", "subtract_product", "NEGLIGIBLE"]
+__all__ = ["orthonormalize", "svqb", "Sweeps", "subtract_product", "project", "NEGLIGIBLE"]
 
 #: A full Gram–Schmidt pass whose coefficients are all below this share of the block's norm
 #: is not applied: after the local passes what is left in span(V) is rounding (measured
@@ -73,6 +73,16 @@ def subtract_product(W: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return W
 
 
+def project(basis: np.ndarray, MW: np.ndarray) -> np.ndarray:
+    """``basisᵀ MW`` (``MW``: the block times M) for a Fortran-ordered ``basis``.
+
+    Computed as ``(MWᵀ basis)ᵀ`` with MW in C order, so that OpenBLAS runs it as a plain
+    (not transposed) product of a wide 16 × n block by the basis: measured at 50k × 768 × 16,
+    27 against 37 ms (400 columns: 14 against 22 ms).
+    """
+    return (np.ascontiguousarray(MW).T @ basis).T
+
+
 def orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recent: int = 0,
                     sweeps: Optional[Sweeps] = None):
     """M-orthonormalize ``W`` against ``V[:, :m]`` and within itself.
@@ -101,23 +111,23 @@ def orthonormalize(V: np.ndarray, m: int, W: np.ndarray, mass: np.ndarray, recen
             # long and thin (n × 2b): both BLAS threads pay here (1.4 → 1.0 s at 50k, k = 300)
             local = V[:, m - recent:m]
             for _ in range(2):
-                step = local.T @ (mass[:, None] * W)
+                step = project(local, np.multiply(mass[:, None], W, order="C"))
                 W = subtract_product(W, local, step)
                 C[m - recent:] += step
         basis = V[:, :m]
         removed_any = False
         for sweep in range(3):
             before = norms(W)
-            MW = mass[:, None] * W
+            MW = np.multiply(mass[:, None], W, order="C")
             probe = max(2 * b, m // 10)
             if sweep == 0 and sweeps is not None and sweeps.removed_last and probe < m:
-                step = basis[:, :probe].T @ MW
+                step = project(basis[:, :probe], MW)
                 removed = np.sqrt(np.einsum("ij,ij->j", step, step))
                 if (removed <= NEGLIGIBLE * before).all():
                     break
-                step = np.vstack([step, basis[:, probe:].T @ MW])
+                step = np.vstack([step, project(basis[:, probe:], MW)])
             else:
-                step = basis.T @ MW
+                step = project(basis, MW)
             del MW
             removed = np.sqrt(np.einsum("ij,ij->j", step, step))
             if (removed <= NEGLIGIBLE * before).all():
