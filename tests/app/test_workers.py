@@ -145,3 +145,29 @@ def test_a_thread_jobs_warning_comes_out_as_warned_and_others_print_as_before(qt
     assert heard == ["RuntimeWarning: the solver fell back"] == job.warnings
     warnings.warn("on the main thread", UserWarning)  # not a job's: the usual way
     assert any("on the main thread" in str(w.message) for w in recwarn)
+
+
+def test_the_solver_process_runs_below_the_window(meshes):
+    """The child lowers its own priority (os.nice) as it starts, so the window stays smooth."""
+    import os
+
+    from wksviewer.app._spectrum_process import NICENESS
+
+    mine = os.getpriority(os.PRIO_PROCESS, 0)
+    seen = []
+
+    def started(process):
+        # the child renices itself first, then imports the solver: poll while it does
+        for _ in range(400):
+            try:
+                seen.append(os.getpriority(os.PRIO_PROCESS, process.pid))
+            except OSError:  # gone
+                break
+            if seen[-1] != mine:
+                break
+            threading.Event().wait(0.005)
+
+    outcome, _ = _run_process(load_mesh(meshes["c"]), 10, False, lambda f, m: None,
+                              threading.Event(), "fine.obj", started=started)
+    assert outcome == "succeeded"
+    assert seen and seen[-1] == min(mine + NICENESS, 19)

@@ -16,6 +16,7 @@ holding the GIL) and removes the folder.
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import os
 import time
 import warnings
@@ -23,6 +24,8 @@ import warnings
 import numpy as np
 
 EVECS_FILE = "evecs.npy"
+#: How much lower than the window the solver process runs (``os.nice``).
+NICENESS = 10
 
 
 def receive(light, path: str):
@@ -37,6 +40,10 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> Non
     (the solver then runs its own two-thread steps in one), e.g. 1 while another spectrum is
     computed beside it."""
     try:
+        # below the window's priority: rotation and picks stay smooth while this computes
+        # (only in a process of its own: called in-process, it would lower its caller)
+        if hasattr(os, "nice") and multiprocessing.parent_process() is not None:
+            os.nice(NICENESS)
         from threadpoolctl import threadpool_limits
 
         from ..core import compute_spectrum

@@ -305,6 +305,9 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, thr
         return "failed", plain_error(exc, label)
     started(process)
     outcome, payload = None, None
+    # a stage the solver cannot report inside (one long factorization) still shows that time
+    # passes: its message with the seconds since it began
+    stage, since, shown = (0.0, "starting the solver process"), time.monotonic(), 0
     while outcome is None:
         if cancel.is_set():
             process.terminate()
@@ -313,6 +316,10 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, thr
         try:
             message = channel.get(timeout=0.05)
         except queue_module.Empty:
+            waited = int(time.monotonic() - since)
+            if waited >= 2 and waited != shown:
+                shown = waited
+                report(stage[0], f"{stage[1]} ({waited} s)")
             if process.is_alive():
                 continue
             try:  # the last message may still be in the pipe
@@ -323,6 +330,9 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, thr
                                               "for the memory")
                 break
         if message[0] == "progress":
+            if message[2] != stage[1]:
+                since, shown = time.monotonic(), 0
+            stage = (message[1], message[2])
             report(message[1], message[2])
         elif message[0] == "warning":
             warn(message[1])
