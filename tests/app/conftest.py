@@ -98,6 +98,11 @@ def wait_ready(qtbot, window, slots=(0, 1), timeout=60000):
     qtbot.waitUntil(lambda: not window.jobs, timeout=timeout)
 
 
+def wait_descriptors(qtbot, window, timeout=10000):
+    """Wait until the descriptors a parameter change asked for (computed in a thread) are in."""
+    qtbot.waitUntil(lambda: not window.session.descriptors_pending, timeout=timeout)
+
+
 def visible_vertex(window, slot: int) -> int:
     """A vertex of the mesh in ``slot`` that faces the camera near the viewport's centre."""
     renderer = window.scene.renderers[slot]
@@ -181,8 +186,21 @@ def window(make_window, shapes, qtbot):
     fields = dock(w, "teaching-fields")
     # the Fields dock draws only on screen; the docks are arranged once the window shows
     qtbot.waitUntil(lambda: getattr(w, "docks_arranged", False), timeout=5000)
-    fields.raise_()  # a tab behind the Signature dock in the default layout
-    qtbot.waitUntil(lambda: fields._on_screen() and not fields._stale, timeout=5000)
+    # the Fields and Signature docks side by side (in the default layout they are tabs of one
+    # group, and a dock behind a tab draws nothing), the Spectrum dock a tab behind the Fields
+    from qtpy.QtCore import Qt
+
+    signature, spectrum = dock(w, "teaching-signature"), dock(w, "teaching-spectrum")
+    for d in (fields, signature, spectrum):
+        w.removeDockWidget(d)
+    w.addDockWidget(Qt.BottomDockWidgetArea, fields)
+    w.splitDockWidget(fields, signature, Qt.Horizontal)
+    w.tabifyDockWidget(fields, spectrum)
+    for d in (fields, signature, spectrum):
+        d.show()
+    fields.raise_()
+    qtbot.waitUntil(lambda: fields.on_screen() and not fields.stale, timeout=5000)
+    qtbot.waitUntil(lambda: signature.on_screen() and not signature.stale, timeout=5000)
     return w
 
 

@@ -13,7 +13,7 @@ from wksviewer.app.docks import VIEWER_DOCKS
 from wksviewer.core import compute_descriptors
 
 from .conftest import (click_vertex, display_point, dock, settle, steer, visible_vertex,
-                       wait_ready)
+                       wait_descriptors, wait_ready)
 
 pytestmark = pytest.mark.gui
 
@@ -145,6 +145,7 @@ def test_descriptor_kinds_switch(two, qtbot):
     window.session.set_pick(0, 8)
     steer(window).kind_box.setCurrentIndex(1)  # HKS
     assert window.session.parameters.kind == "hks"
+    wait_descriptors(qtbot, window)  # computed in a thread
     assert window.session.descriptors.metric == "l2"
     assert "Time band" in steer(window).band_label.text()
     assert not steer(window).sigma_slider.isEnabled()

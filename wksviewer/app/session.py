@@ -36,8 +36,8 @@ from ..core.perturb import Perturbation
 from .events import Event
 from .sources import FileSource, MeshSource
 
-__all__ = ["Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "Session",
-           "fast_descriptors", "SLOT_NAMES", "COLORMAPS", "PAPER_PARAMETERS"]
+__all__ = ["Parameters", "Pick", "Matches", "Slot", "PerturbedPair", "DescriptorRequest",
+           "Session", "fast_descriptors", "SLOT_NAMES", "COLORMAPS", "PAPER_PARAMETERS"]
 
 log = logging.getLogger(__name__)
 
@@ -204,6 +204,38 @@ def fast_descriptors(slots, parameters: Parameters, grid=None) -> Descriptors:
                                grid=grid)
 
 
+@dataclass(frozen=True, eq=False)
+class DescriptorRequest:
+    """New descriptors asked for by a parameter change: everything their computation reads,
+    captured when asked (the arrays are the session's, never written into), so it can run on
+    another thread.
+
+    Attributes
+    ----------
+    number : int
+        The request's place in line: a result older than the one shown is dropped.
+    epoch : int
+        The meshes and spectra it was made for: a result is dropped once they change.
+    slots : tuple of int
+        The slots whose descriptors these are, in order.
+    inputs : tuple of Slot
+        Their spectra and cached φ².
+    parameters : Parameters
+    grid : EnergyGrid, TimeGrid or None
+        A data set's grid to compute them on, else None (the one the spectra share).
+    """
+
+    number: int
+    epoch: int
+    slots: tuple
+    inputs: tuple
+    parameters: Parameters
+    grid: object = None
+
+    def compute(self) -> Descriptors:
+        return fast_descriptors(self.inputs, self.parameters, self.grid)
+
+
 class Session:
     """Two slots (A and B), the parameters, the pick, and what follows from them.
 
@@ -265,6 +297,14 @@ class Session:
         #: e.g. two spectra that share no eigenvalue range), else None; set with every
         #: ``descriptors_changed``.
         self.descriptors_problem: Optional[str] = None
+        #: Where a parameter change's descriptors are computed: a callable taking a
+        #: :class:`DescriptorRequest` that later hands its result to :meth:`receive_descriptors`
+        #: (the window runs them in a thread); None computes them on the caller's thread.
+        self.descriptor_runner = None
+        self._descriptor_number = 0  # requests asked for
+        self._shown_number = 0  # the request whose descriptors are there
+        self._descriptor_epoch = 0  # meshes and spectra as they are; results of before drop
+        self._pending: Optional[DescriptorRequest] = None
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
@@ -400,7 +440,7 @@ class Session:
                         min(current.full_spectrum.k, new.n_eigenpairs))
         self.parameters_changed.emit(changed)
         if changed & _DESCRIPTOR_PARAMETERS:
-            self._update_descriptors()
+            self._update_descriptors(background=True)
         elif changed & (_DISTANCE_PARAMETERS | _CORRESPONDENCE_PARAMETERS):
             self._update_distances()
         return changed
@@ -614,29 +654,72 @@ class Session:
         return (p.n_eigenpairs, p.n_energies, p.variance, MARGIN) == \
             (made.k, made.n_energies, made.sigma_steps, made.margin)
 
-    def _update_descriptors(self) -> None:
-        self._drop_match()
-        ready = [i for i, s in enumerate(self.slots) if s.spectrum is not None]
-        for current in self.slots:
-            current.values32 = None
-        self.descriptors = None
-        self.descriptors_problem = None
-        self._columns = {}
+    def _dataset_grid_for_kind(self):
+        """The data set's grid for the descriptor kind when it applies, else None."""
+        return self.dataset_grid.for_kind(self.parameters.kind) \
+            if self.dataset_grid_in_use else None
+
+    @property
+    def descriptors_pending(self) -> bool:
+        """New descriptors were asked of :attr:`descriptor_runner` and have not come yet (the
+        ones there still belong to the parameters before)."""
+        return self._pending is not None
+
+    def _update_descriptors(self, background: bool = False) -> None:
+        """Recompute the descriptors, on this thread or — for a parameter change, when the
+        window gave a :attr:`descriptor_runner` and the meshes already have descriptors —
+        through the runner, whose results :meth:`receive_descriptors` takes."""
+        self._descriptor_number += 1
+        ready = tuple(i for i, s in enumerate(self.slots) if s.spectrum is not None)
+        if (background and self.descriptor_runner is not None and ready
+                and self.descriptors is not None and tuple(sorted(self._columns)) == ready):
+            self._pending = DescriptorRequest(
+                self._descriptor_number, self._descriptor_epoch, ready,
+                tuple(Slot(spectrum=self.slots[i].spectrum, squared32=self.slots[i].squared32)
+                      for i in ready), self.parameters, self._dataset_grid_for_kind())
+            self.descriptor_runner(self._pending)
+            return
+        # the meshes or spectra changed (or no runner): at once, and every result still on
+        # its way belongs to what was there before
+        self._descriptor_epoch += 1
+        self._pending = None
+        self._shown_number = self._descriptor_number
+        descriptors, problem = None, None
         if ready:
             try:
-                grid = self.dataset_grid.for_kind(self.parameters.kind) \
-                    if self.dataset_grid_in_use else None
                 descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters,
-                                               grid)
+                                               self._dataset_grid_for_kind())
             except ValueError as exc:  # e.g. spectra that share no eigenvalue range
-                self.descriptors_problem = f"no descriptors: {exc}"
-            else:
-                self.descriptors_problem = None
-                self.counts["descriptors"] += 1
-                self.descriptors = descriptors
-                self._columns = {slot: j for j, slot in enumerate(ready)}
-                for slot, j in self._columns.items():
-                    self.slots[slot].values32 = descriptors.values[j]
+                problem = f"no descriptors: {exc}"
+        self._apply_descriptors(ready, descriptors, problem)
+
+    def receive_descriptors(self, request: "DescriptorRequest", descriptors,
+                            problem: Optional[str] = None) -> bool:
+        """The runner's result for ``request`` (None, with the ``problem`` in one line, if it
+        could not be computed). Applied if it is newer than what is shown and the meshes are
+        still the ones it was computed for (a result that newer requests overtook is still
+        shown while they compute: a drag of σ shows as many steps as the machine computes, the
+        last one always); returns whether it was applied."""
+        if request.epoch != self._descriptor_epoch or request.number <= self._shown_number:
+            return False
+        self._shown_number = request.number
+        if self._pending is not None and self._pending.number <= request.number:
+            self._pending = None
+        self._apply_descriptors(request.slots, descriptors, problem)
+        return True
+
+    def _apply_descriptors(self, ready, descriptors, problem: Optional[str] = None) -> None:
+        self._drop_match()
+        for current in self.slots:
+            current.values32 = None
+        self.descriptors = descriptors
+        self.descriptors_problem = problem if descriptors is None else None
+        self._columns = {}
+        if descriptors is not None:
+            self.counts["descriptors"] += 1
+            self._columns = {slot: j for j, slot in enumerate(ready)}
+            for slot, j in self._columns.items():
+                self.slots[slot].values32 = descriptors.values[j]
         self.descriptors_changed.emit()
         self._update_distances()
 

@@ -12,7 +12,7 @@ import logging
 from pathlib import Path
 from typing import Optional
 
-from qtpy.QtCore import QPoint, QSettings, Qt, QTimer
+from qtpy.QtCore import QPoint, QSettings, Qt
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMainWindow, QMenu,
                             QMessageBox, QVBoxLayout, QWidget)
@@ -30,7 +30,7 @@ from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
-from .workers import PAIR_THREADS, Job, JobKind, ThreadJob, spectrum_job
+from .workers import PAIR_THREADS, DescriptorRunner, Job, JobKind, ThreadJob, spectrum_job
 
 __all__ = ["MainWindow", "MESH_FILTER"]
 
@@ -56,8 +56,8 @@ class MainWindow(QMainWindow):
     Notes
     -----
     What a dock may call is :class:`~.docks.DockHost`: :attr:`session`, :meth:`run_job`,
-    :meth:`show_error`, :meth:`show_message`, :meth:`put_mesh`, :meth:`start_spectrum` and
-    :meth:`view_direction`. Everything else here is the window's own.
+    :meth:`show_error`, :meth:`show_message`, :meth:`put_mesh`, :meth:`start_spectrum`,
+    :meth:`view_direction` and :meth:`menu`. Everything else here is the window's own.
     """
 
     def __init__(self, session: Optional[Session] = None, settings: Optional[QSettings] = None,
@@ -70,27 +70,28 @@ class MainWindow(QMainWindow):
         self.settings = settings or QSettings("wksviewer", "wksviewer")
         self.recent = RecentFiles(self.settings)
         self.dock_layout = DockLayout(self, self.settings)
+        # a new σ, kind or N recomputes the descriptors in a thread, the latest request winning
+        self.descriptor_runner = DescriptorRunner(self.session, parent=self)
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
         #: The errors the open error dialog lists (all that came while it was open).
         self.errors: list[str] = []
         self._shown_problem: Optional[str] = None
-        self._render_timer = QTimer(self, singleShot=True, interval=0)
-        self._render_timer.timeout.connect(self._render_now)
         self._menus: dict[str, QMenu] = {}
 
         self._build_central()
-        self.scene = Scene(self.viewports, on_pick=self._on_scene_pick,
-                           request_render=self.request_render)
+        self.scene = Scene(self.viewports, on_pick=self._on_scene_pick)
         self._build_status_bar()
         self._build_actions()
         self._build_menus()
         self.examples_menu = install_examples_menu(self)
         self.export_menu = install_export_menu(self)  # File → Export ▸, screenshots
         self.cache_action = install_cache_menu(self)  # Tools → Spectrum cache…
+        # the window hears the session first: the main view's frame is asked for (and drawn)
+        # before the docks' redraws in the same turn of the event loop
+        self._connect_session()
         self.docks: list[QDockWidget] = []
         self._add_docks(DOCKS if docks is None else docks)
-        self._connect_session()
         self._update_titles()
         self._sync_actions()
 
@@ -109,7 +110,7 @@ class MainWindow(QMainWindow):
             label.setAlignment(Qt.AlignCenter)
             titles.addWidget(label, 1)
         layout.addLayout(titles)
-        self.viewports = Viewports(central, on_drop=self._on_drop, multi_samples=4)
+        self.viewports = Viewports(central, on_drop=self._on_drop, multi_samples=0)
         layout.addWidget(self.viewports, 1)
         self.setCentralWidget(central)
 
@@ -295,7 +296,8 @@ class MainWindow(QMainWindow):
             self._show_distances()
         if "n_eigenpairs" in names:
             self._start_missing_spectra()
-        self.request_render()
+        if names & {"colormap", "log_scale"}:  # others show once they reach the distances
+            self.request_render()
 
     def _on_distances_changed(self) -> None:
         s = self.session
@@ -323,11 +325,8 @@ class MainWindow(QMainWindow):
         self.request_render()
 
     def request_render(self) -> None:
-        """Render once the current burst of updates is over (one frame, not one per change)."""
-        self._render_timer.start()
-
-    def _render_now(self) -> None:
-        self.scene.render()
+        """One frame of the main view once the current burst of updates is over."""
+        self.scene.request_render()
 
     def _sync_actions(self) -> None:
         """Enable the menu actions that apply to what the session holds."""
@@ -639,7 +638,6 @@ class MainWindow(QMainWindow):
             teardown = getattr(dock, "teardown", None)
             if teardown is not None:
                 teardown()
-        self._render_timer.stop()
         self.viewports.close()
         super().closeEvent(event)
 

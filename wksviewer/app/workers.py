@@ -43,7 +43,7 @@ from ..core.correspondence import CorrespondenceError
 from ..core.eigen import DENSE_LIMIT
 
 __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "ProcessJob",
-           "plain_error", "SUBPROCESS_MIN_VERTICES", "PAIR_THREADS"]
+           "DescriptorRunner", "plain_error", "SUBPROCESS_MIN_VERTICES", "PAIR_THREADS"]
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +56,7 @@ class JobKind(enum.Enum):
 
     LOAD = "load"          # a mesh into a slot, from a file, a shape or a perturbation
     SPECTRUM = "spectrum"  # the spectrum of one mesh
+    DESCRIPTORS = "descriptors"  # the descriptors of a new σ, kind or N
     MATCH = "match"        # the Match dock's greedy matching
     HIT_RATE = "hit rate"  # the Perturb dock's hit rate
     PAPER = "paper"        # the paper's figures (Help → Reproduce the paper's figures…)
@@ -503,3 +504,56 @@ class ProcessJob(Job):
         channel.close()
         channel.join_thread()
         return outcome, payload
+
+
+# ---------------------------------------------------------------- descriptors
+
+class DescriptorRunner:
+    """Computes the session's descriptors for a parameter change in a thread: the session's
+    :attr:`~wksviewer.app.session.Session.descriptor_runner`. At most one computation runs;
+    requests that come meanwhile replace each other, and only the latest is computed next (a
+    drag of σ never queues stale work). Results go back through
+    :meth:`~wksviewer.app.session.Session.receive_descriptors`, which also drops a result
+    that a newer request made stale.
+    """
+
+    def __init__(self, session, parent: Optional[QObject] = None):
+        self.session = session
+        self.parent = parent
+        self.job: Optional[Job] = None
+        self._running = None
+        self._latest = None
+        session.descriptor_runner = self.ask
+
+    def ask(self, request) -> None:
+        self._latest = request
+        if self.job is None:
+            self._start(request)
+
+    def _start(self, request) -> None:
+        self._running = request
+        job = ThreadJob("descriptors", lambda progress, cancel: request.compute(),
+                        JobKind.DESCRIPTORS, parent=self.parent)
+        job.succeeded.connect(lambda descriptors: self.session.receive_descriptors(
+            request, descriptors))
+        job.failed.connect(lambda message: self._failed(request, message))
+        job.finished.connect(self._finished)
+        self.job = job
+        job.start()
+
+    def _failed(self, request, message: str) -> None:
+        self.session.receive_descriptors(request, None, f"no descriptors: {message}")
+
+    def _finished(self) -> None:
+        done, self.job = self.job, None
+        if done is not None:
+            done.deleteLater()
+        if self._latest is not None and self._latest is not self._running:
+            self._start(self._latest)
+        else:
+            self._latest = self._running = None
+
+    def wait(self, timeout: float = 30.0) -> bool:
+        """Block until no computation runs (for scripts and tests)."""
+        job = self.job
+        return True if job is None else job.wait(timeout)

@@ -7,7 +7,8 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from ..conftest import K, core_descriptors, dock, settle, steer, teaching_docks  # noqa: E402
+from ..conftest import (K, core_descriptors, dock, settle, steer,  # noqa: E402
+                        teaching_docks, wait_descriptors)
 
 pytestmark = pytest.mark.gui
 
@@ -40,6 +41,7 @@ def test_energy_field_follows_sigma(window, qtbot, shapes):
     fields.set_index(40)
     steer(window).sigma_slider.setValue(3)
     qtbot.waitUntil(lambda: window.session.parameters.variance == 3.0, timeout=3000)
+    wait_descriptors(qtbot, window)
     core = core_descriptors(shapes, variance=3.0)
     np.testing.assert_allclose(fields.view.fields[0], core.values[0][:, 40], rtol=1e-4)
 
@@ -76,11 +78,12 @@ def test_fields_dock_behind_a_tab_catches_up_when_shown(window, qtbot, shapes):
     fields, spectrum = dock(window, "teaching-fields"), dock(window, "teaching-spectrum")
     fields.set_index(40)
     spectrum.raise_()
-    qtbot.waitUntil(lambda: not fields._on_screen(), timeout=3000)
+    qtbot.waitUntil(lambda: not fields.on_screen(), timeout=3000)
     window.session.set_parameters(variance=4.0)
-    assert fields._stale  # nothing rendered while hidden
+    wait_descriptors(qtbot, window)
+    assert fields.stale  # nothing rendered while hidden
     fields.raise_()
-    qtbot.waitUntil(lambda: not fields._stale, timeout=3000)
+    qtbot.waitUntil(lambda: not fields.stale, timeout=3000)
     core = core_descriptors(shapes, variance=4.0)
     np.testing.assert_allclose(fields.view.fields[0], core.values[0][:, 40], rtol=1e-4)
 

@@ -18,7 +18,7 @@ from wksviewer.core.correspondence import Correspondence  # noqa: E402
 from wksviewer.core.meshio import write_mesh  # noqa: E402
 from wksviewer.core.shapes import bumpy_ellipsoid  # noqa: E402
 
-from ..conftest import display_point, settle, wait_ready  # noqa: E402
+from ..conftest import display_point, settle, wait_descriptors, wait_ready  # noqa: E402
 
 
 K = 40
@@ -108,6 +108,7 @@ def test_match_dock_draws_judged_lines_between_the_meshes(qtbot, make_window, pa
     dock.show_box.setChecked(True)
     assert window.scene.match_lines.visible
     session.set_parameters(variance=5.0)
+    wait_descriptors(qtbot, window)
     settle(qtbot, window)
     assert dock.result is None and not window.scene.match_lines.visible
     assert "Match again" in dock.readout.text()

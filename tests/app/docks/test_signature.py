@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("pytestqt")
 
 from wksviewer.core.signatures import log_normal_filters  # noqa: E402
-from ..conftest import core_descriptors, dock, steer  # noqa: E402
+from ..conftest import core_descriptors, dock, steer, wait_descriptors  # noqa: E402
 
 pytestmark = pytest.mark.gui
 
@@ -49,12 +49,20 @@ def test_sigma_slider_updates_signature_and_filter_bank(window, qtbot, shapes):
     window.session.set_pick(0, 9)
     steer(window).sigma_slider.setValue(12)
     qtbot.waitUntil(lambda: window.session.parameters.variance == 12.0, timeout=3000)
+    wait_descriptors(qtbot, window)
     core = core_descriptors(shapes, variance=12.0)
     signature = dock(window, "teaching-signature").plot
     np.testing.assert_allclose(signature.curves["pick"], core.values[0][9], rtol=1e-4)
-    spectrum = dock(window, "teaching-spectrum").plot
+    # the Spectrum dock is a tab behind the Fields dock: it drew nothing meanwhile, and
+    # catches up once in front
+    spectrum_dock = dock(window, "teaching-spectrum")
+    assert spectrum_dock.stale
+    spectrum_dock.raise_()
+    qtbot.waitUntil(lambda: not spectrum_dock.stale, timeout=3000)
+    spectrum = spectrum_dock.plot
     assert spectrum.drawing.sigma == pytest.approx(core.grid.sigma)
-    expected = log_normal_filters(spectrum.drawing.filter_lambdas, spectrum.drawing.wks_energies, core.grid.sigma)
+    expected = log_normal_filters(spectrum.drawing.filter_lambdas,
+                                  spectrum.drawing.wks_energies, core.grid.sigma)
     np.testing.assert_allclose(spectrum.drawing.wks_curves, expected)
     assert set(np.round(spectrum.drawing.wks_energies, 9)) <= set(np.round(core.grid.energies, 9))
 
@@ -63,6 +71,7 @@ def test_hks_is_drawn_against_log_time(window, qtbot, shapes):
     window.session.set_pick(0, 3)
     steer(window).kind_box.setCurrentIndex(steer(window).kind_box.findData("shks"))
     qtbot.waitUntil(lambda: window.session.parameters.kind == "shks", timeout=3000)
+    wait_descriptors(qtbot, window)
     core = core_descriptors(shapes, kind="shks")
     plot = dock(window, "teaching-signature").plot
     np.testing.assert_allclose(plot.curves["pick"], core.values[0][3], rtol=1e-4)

@@ -12,8 +12,11 @@ from ..conftest import dock, steer  # noqa: E402
 pytestmark = pytest.mark.gui
 
 
-def test_spectrum_plot_shows_both_spectra(window, shapes):
-    plot = dock(window, "teaching-spectrum").plot
+def test_spectrum_plot_shows_both_spectra(window, shapes, qtbot):
+    spectrum_dock = dock(window, "teaching-spectrum")
+    spectrum_dock.raise_()  # a tab behind the Fields dock draws once it is in front
+    qtbot.waitUntil(lambda: spectrum_dock.on_screen() and not spectrum_dock.stale, timeout=3000)
+    plot = spectrum_dock.plot
     spectra = shapes[1]
     assert len(plot.drawing.eigenvalues) == 2
     for drawn, spectrum in zip(plot.drawing.eigenvalues, spectra):

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Optional, Protocol
 
+from qtpy.QtCore import QObject, QTimer
 from qtpy.QtWidgets import QDockWidget
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..session import Session
     from ..workers import Job
 
-__all__ = ["Dock", "DockHost"]
+__all__ = ["Dock", "DockHost", "Latest"]
 
 
 class DockHost(Protocol):
@@ -68,6 +69,10 @@ class Dock(QDockWidget):
         Share a tab with the dock added before it in the same area.
     ``front``
         When tabbed, this one is the tab in front.
+    ``lazy``
+        :meth:`refresh_if_shown` (what :meth:`_connect` calls by default) refreshes only while
+        the dock is on screen; a hidden dock (closed, or a tab behind another) refreshes once
+        when it is shown again, so it costs nothing meanwhile.
     """
 
     name = "dock"
@@ -75,21 +80,76 @@ class Dock(QDockWidget):
     area = "right"
     tabify = False
     front = False
+    lazy = False
 
     def __init__(self, host: DockHost):
         super().__init__(self.title)
         self.setObjectName(self.name)
         self.host = host
         self.session = host.session
+        self.stale = False
+        self.visibilityChanged.connect(self._on_visibility)
 
     def _connect(self, *event_names: str, slot=None) -> None:
-        """Call ``slot`` (default :meth:`refresh`) on each of the session's named events."""
-        slot = slot or (lambda *_: self.refresh())
+        """Call ``slot`` (default :meth:`refresh_if_shown`) on each of the session's named
+        events."""
+        slot = slot or (lambda *_: self.refresh_if_shown())
         for name in event_names:
             getattr(self.session, name).connect(slot)
+
+    def on_screen(self) -> bool:
+        """Shown and not a tab behind another (that one is "visible" but has no region)."""
+        return self.isVisible() and not self.visibleRegion().isEmpty()
+
+    def refresh_if_shown(self) -> None:
+        if self.lazy and not self.on_screen():
+            self.stale = True
+            return
+        self.stale = False
+        self.refresh()
+
+    def _on_visibility(self, visible: bool) -> None:
+        # Qt says here when the dock is shown again, or its tab comes to the front
+        if visible and self.stale:
+            self.refresh_if_shown()
+
+    def resizeEvent(self, event):  # noqa: N802 - Qt's name
+        super().resizeEvent(event)
+        # a dock laid out for the first time gets its size here, maybe after a refresh that
+        # found it without one
+        if self.stale and self.on_screen():
+            self.refresh_if_shown()
 
     def refresh(self) -> None:  # pragma: no cover - subclasses that use _connect define it
         raise NotImplementedError
 
     def teardown(self) -> None:
         """Called when the window closes (a dock with its own plotter closes it here)."""
+
+
+class Latest(QObject):
+    """Hands only the latest of a burst of values to ``apply``, once per turn of the event
+    loop (a zero single-shot timer): a slider dragged faster than the machine draws applies
+    as often as it can draw, never a queue of stale values, and its last value always.
+
+    ``push(value)`` remembers the value and asks for the turn; ``flush()`` applies what is
+    pending now (say on the slider's release).
+    """
+
+    def __init__(self, apply, parent=None):
+        super().__init__(parent)
+        self._apply = apply
+        self._value = None
+        self._pending = False
+        self._timer = QTimer(self, singleShot=True, interval=0)
+        self._timer.timeout.connect(self.flush)
+
+    def push(self, value) -> None:
+        self._value, self._pending = value, True
+        self._timer.start()
+
+    def flush(self) -> None:
+        self._timer.stop()
+        if self._pending:
+            self._pending = False
+            self._apply(self._value)

@@ -7,20 +7,17 @@ from __future__ import annotations
 
 import numpy as np
 from qtpy.QtCore import Qt
-from qtpy.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QSizePolicy, QVBoxLayout,
-                            QWidget)
+from qtpy.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QScrollArea, QSizePolicy,
+                            QVBoxLayout, QWidget)
 from superqt import QLabeledSlider
-from superqt.utils import qthrottled
 
 from ...core.descriptors import DESCRIPTOR_NAMES
 from ...core.spectrum import eigenvalue_cluster
 from ..scene.field_view import FieldView
 from ..session import SLOT_NAMES
-from ._base import Dock
+from ._base import Dock, Latest
 
 __all__ = ["FieldsDock", "energy_mode_text"]
-
-SLIDER_THROTTLE_MS = 40
 
 
 def energy_mode_text(kind: str) -> str:
@@ -37,6 +34,7 @@ class FieldsDock(Dock):
     name = "teaching-fields"
     title = "Fields"
     area = "bottom"
+    lazy = True
 
     MODES = ("energy", "eigenfunction")
 
@@ -50,7 +48,7 @@ class FieldsDock(Dock):
         self.mode_box = QComboBox(body)
         self.mode_box.addItem(energy_mode_text(self.session.parameters.kind), "energy")
         self.mode_box.addItem("Eigenfunction φ_k", "eigenfunction")
-        self.mode_box.currentIndexChanged.connect(lambda _: self.refresh())
+        self.mode_box.currentIndexChanged.connect(lambda _: self.refresh_if_shown())
         top.addWidget(self.mode_box)
         self.slider_label = QLabel(body)
         # a long readout (the eigenfunctions' λ of both meshes) wraps instead of widening the
@@ -63,9 +61,8 @@ class FieldsDock(Dock):
         layout.addWidget(self.view, 1)
         self.slider = QLabeledSlider(Qt.Horizontal, body)
         self.slider.setRange(0, 0)
-        self._throttled = qthrottled(lambda _: self.refresh(), timeout=SLIDER_THROTTLE_MS,
-                                     parent=self)
-        self.slider.valueChanged.connect(self._throttled)
+        self._latest = Latest(lambda _: self.refresh_if_shown(), self)
+        self.slider.valueChanged.connect(self._latest.push)
         layout.addWidget(self.slider)
         self.note = QLabel(body)
         self.note.setWordWrap(True)
@@ -73,33 +70,23 @@ class FieldsDock(Dock):
         font = self.note.font()
         font.setPointSizeF(font.pointSizeF() * 0.9)
         self.note.setFont(font)
-        layout.addWidget(self.note)
+        self.note.setAlignment(Qt.AlignTop | Qt.AlignLeft)
+        # a note of another length scrolls in a box of fixed height, so the view above keeps
+        # its size (no new layout, no extra render)
+        note_box = QScrollArea(body)
+        note_box.setWidgetResizable(True)
+        note_box.setFrameShape(QScrollArea.NoFrame)
+        note_box.setWidget(self.note)
+        note_box.setFixedHeight(self.note.fontMetrics().lineSpacing() * 4 + 6)
+        layout.addWidget(note_box)
         self.setWidget(body)
         # each mode keeps its own place: (energy column, k counting from 1)
         self._index = {"energy": None, "eigenfunction": 1}
         self._slider_mode = None  # the mode whose value the slider holds now
-        self._stale = False
-        self.visibilityChanged.connect(self._on_visibility)
         # meshes, spectra and swaps all end in new descriptors
         self._connect("descriptors_changed")
         self._connect("pick_changed", "correspondence_changed", slot=lambda *_: self._markers())
-        self.refresh()
-
-    def _on_visibility(self, visible: bool) -> None:
-        # Qt says here when the dock is shown again, or its tab comes to the front
-        if visible and self._stale:
-            self.refresh()
-
-    def resizeEvent(self, event):  # noqa: N802 - Qt's name
-        super().resizeEvent(event)
-        # a dock laid out for the first time gets its size here, maybe after a refresh
-        # found it without one
-        if self._stale and self._on_screen():
-            self.refresh()
-
-    def _on_screen(self) -> bool:
-        """Shown and not a tab behind another (that one is "visible" but has no region)."""
-        return self.isVisible() and not self.visibleRegion().isEmpty()
+        self.refresh_if_shown()
 
     @property
     def mode(self) -> str:
@@ -114,12 +101,7 @@ class FieldsDock(Dock):
         self.refresh()
 
     def refresh(self) -> None:
-        """Redraw the field; a hidden dock (closed, or a tab behind another) waits until it
-        is shown, so it costs no rendering meanwhile."""
-        if not self._on_screen():
-            self._stale = True
-            return
-        self._stale = False
+        """Redraw the field (through :meth:`refresh_if_shown`, only while on screen)."""
         s = self.session
         self.mode_box.setItemText(0, energy_mode_text(s.parameters.kind))
         self.view.set_meshes([c.mesh for c in s.slots], self.host.view_direction())
@@ -135,7 +117,7 @@ class FieldsDock(Dock):
     def _markers(self) -> None:
         """White dots at the pick and at its true correspondent."""
         s = self.session
-        if self._stale or self.view.plotter is None:
+        if self.stale or not self.on_screen():
             return
         pick_points = [None, None]
         if s.pick is not None and s.slots[s.pick.slot].mesh is not None:
@@ -145,6 +127,10 @@ class FieldsDock(Dock):
             if true is not None and s.slots[other].mesh is not None:
                 pick_points[other] = s.slots[other].mesh.vertices[true]
         self.view.show_markers(pick_points)
+
+    def _label(self, text: str) -> None:
+        self.slider_label.setText(text)
+        self.slider_label.setToolTip(text)
 
     def _take_slider(self, low: int, high: int, default: int) -> int:
         """The slider's value for the current mode, with its range set to [low, high]:
@@ -179,8 +165,8 @@ class FieldsDock(Dock):
         fields = [c.values32[:, j] if c.ready else None for c in s.slots]
         if d.kind == "wks":
             energy = float(d.axis[j])
-            self.slider_label.setText(f"Energy: column {j} of {n}, e = log E = {energy:.3f} "
-                                      f"(E = {np.exp(energy):.4g} per unit area)")
+            self._label(f"Energy: column {j} of {n}, e = log E = {energy:.3f} "
+                        f"(E = {np.exp(energy):.4g} per unit area)")
             title = f"WKS(x, e = {energy:.2f})"
             self.note.setText(
                 "Where a quantum particle of energy E ≈ e<sup>e</sup> (spread σ = "
@@ -190,8 +176,8 @@ class FieldsDock(Dock):
                 "parts); high e: fine, local detail. Both meshes share one color range.")
         else:
             log_t = float(d.axis[j])
-            self.slider_label.setText(f"Time: column {j} of {n}, log t = {log_t:.3f} "
-                                      f"(t = {np.exp(log_t):.3g} area units)")
+            self._label(f"Time: column {j} of {n}, log t = {log_t:.3f} "
+                        f"(t = {np.exp(log_t):.3g} area units)")
             title = f"{DESCRIPTOR_NAMES[d.kind]}(x, log t = {log_t:.2f})"
             self.note.setText(
                 "Heat left at each point after time t, starting from a unit of heat there "
@@ -226,8 +212,8 @@ class FieldsDock(Dock):
             if stop - first > 1:
                 repeated.append(f"{SLOT_NAMES[slot]} has λ_{first + 1} … λ_{stop} within 1 % "
                                 f"({stop - first} times)")
-        self.slider_label.setText(f"Eigenfunction k = {k} (λ_0 = 0, the constant, is left out) "
-                                  f"· " + " · ".join(parts))
+        self._label(f"Eigenfunction k = {k} (λ_0 = 0, the constant, is left out) · "
+                    + " · ".join(parts))
         note = ("Blue negative, red positive. <b>The sign of φ_k is arbitrary</b> (here the "
                 "largest entry is made positive), so A and B may show the same pattern with "
                 "colors swapped. ")

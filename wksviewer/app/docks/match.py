@@ -33,6 +33,7 @@ from ...core.correspondence import Correspondence
 from ...core.evaluation import random_hit_rate
 from ...core.matching import Matching, match_pair
 from ...core.progress import sub_progress
+from ..scene.lines import FAIR_ERROR, GOOD_ERROR, match_colors
 from ..workers import JobKind, ThreadJob
 from ._base import Dock
 
@@ -41,15 +42,9 @@ __all__ = ["MatchResult", "compute_matching", "truth_from_session", "MatchDock",
 
 log = logging.getLogger(__name__)
 
-#: A matched pair within this geodesic error (at unit area) of the truth is drawn green.
-GOOD_ERROR = 0.05
-#: Within this, orange; beyond it, red.
-FAIR_ERROR = 0.15
 #: Random reference vertices for the hit-rate readout, and the share of B (%) that counts.
 REFERENCE_COUNT = 300
 HIT_PERCENT = 1.0
-
-_GREEN, _ORANGE, _RED, _PLAIN = (46, 204, 64), (255, 153, 0), (230, 40, 40), (90, 200, 250)
 
 
 @dataclass(frozen=True)
@@ -86,18 +81,9 @@ class MatchResult:
         return ~np.isnan(self.errors)
 
     def colors(self) -> np.ndarray:
-        """(m, 3) uint8 line colors: by error where it is known, one plain color elsewhere."""
-        m = len(self.matching)
-        out = np.empty((m, 3), np.uint8)
-        out[:] = _PLAIN
-        if self.errors is None:
-            return out
-        judged = self.judged
-        errors = np.where(judged, self.errors, np.inf)
-        out[judged] = _RED
-        out[judged & (errors <= FAIR_ERROR)] = _ORANGE
-        out[judged & (errors <= GOOD_ERROR)] = _GREEN
-        return out
+        """(m, 3) uint8 line colors: by error where it is known, one plain color elsewhere
+        (see :func:`~wksviewer.app.scene.lines.match_colors`)."""
+        return match_colors(self.errors, len(self.matching))
 
     def describe(self) -> str:
         m = len(self.matching)

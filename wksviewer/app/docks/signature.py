@@ -9,7 +9,7 @@ from typing import Optional
 import numpy as np
 from qtpy.QtWidgets import QCheckBox, QHBoxLayout, QVBoxLayout
 
-from ..plots.signature import SignatureDrawing, draw_signature, signature_axes
+from ..plots.signature import SignatureArtists, SignatureDrawing, signature_axes
 from ..session import SLOT_NAMES
 from ._base import Dock
 from ._canvas import FigureWidget
@@ -28,6 +28,7 @@ class SignaturePlot(FigureWidget):
     """
 
     def __init__(self, parent=None):
+        self.artists = None
         super().__init__(parent, 6.0, 2.8)
         self.axes = signature_axes(self.figure)
         self.log_y = QCheckBox("log scale", self)
@@ -40,9 +41,19 @@ class SignaturePlot(FigureWidget):
         row.addStretch(1)
         row.addWidget(self.log_y)
         layout.addLayout(row)
+        self.artists = SignatureArtists(self.axes)
+        self._layout_key = None
         self.drawing = SignatureDrawing()
         self._last = (None, "wks", {}, None, None, "")
         self._redraw()
+
+    def animated(self) -> list:
+        return [] if self.artists is None else self.artists.animated()
+
+    def background_key(self):
+        ax = self.axes
+        return (ax.get_xlim(), ax.get_ylim(), ax.get_yscale(), ax.get_xlabel(), ax.get_title(),
+                self.artists.message.get_text() if self.artists else None)
 
     @property
     def curves(self) -> dict:
@@ -64,8 +75,17 @@ class SignaturePlot(FigureWidget):
 
     def _redraw(self) -> None:
         axis, kind, curves, band, marker, message = self._last
-        self.drawing = draw_signature(self.axes, axis, kind, curves, band, marker,
-                                      self.log_y.isChecked(), message)
+        self.drawing = self.artists.update(axis, kind, curves, band, marker,
+                                           self.log_y.isChecked(), message)
+        for artist in self.animated():  # drawn over the cached background (a new legend too)
+            artist.set_animated(True)
+        # labels, title and the width of the value labels decide the layout
+        top = max(abs(v) for v in self.axes.get_ylim()) or 1.0
+        key = (self.axes.get_xlabel(), self.axes.get_title(), self.axes.get_yscale(),
+               int(np.floor(np.log10(top))))
+        if key != self._layout_key:
+            self._layout_key = key
+            self.relayout()
         self.draw()
 
 
@@ -75,6 +95,7 @@ class SignatureDock(Dock):
     area = "bottom"
     tabify = True  # one row of tabs under the viewports, this one in front
     front = True
+    lazy = True
 
     def __init__(self, host):
         super().__init__(host)
@@ -83,7 +104,7 @@ class SignatureDock(Dock):
         # the session recomputes distances after every pick, band, descriptor or
         # correspondence change, so this one event covers them all
         self._connect("distances_changed", "field_changed")
-        self.refresh()
+        self.refresh_if_shown()
 
     def refresh(self) -> None:
         s = self.session

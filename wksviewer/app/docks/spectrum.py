@@ -59,6 +59,7 @@ class SpectrumDock(Dock):
     name = "teaching-spectrum"
     title = "Spectrum"
     area = "bottom"
+    lazy = True
     tabify = True  # a tab beside the Fields and Signature docks
 
     def __init__(self, host):
@@ -69,8 +70,8 @@ class SpectrumDock(Dock):
         # (which changes no descriptor) needs its own event
         self._connect("descriptors_changed")
         self._connect("parameters_changed",
-                      slot=lambda names: self.refresh() if "band" in names else None)
-        self.refresh()
+                      slot=lambda names: self.refresh_if_shown() if "band" in names else None)
+        self.refresh_if_shown()
 
     def refresh(self) -> None:
         s = self.session

@@ -8,18 +8,51 @@ from __future__ import annotations
 
 from qtpy.QtCore import Qt
 from qtpy.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLabel, QSpinBox, QWidget
-from superqt import QDoubleRangeSlider, QLabeledSlider
-from superqt.utils import qthrottled
+from superqt import QLabeledDoubleRangeSlider, QLabeledSlider
 
 from ...core.descriptors import DESCRIPTOR_KINDS, DESCRIPTOR_NAMES
 from ..session import COLORMAPS
-from ._base import Dock
+from ._base import Dock, Latest
 
-__all__ = ["SteerDock"]
+__all__ = ["SteerDock", "BandSlider"]
 
-#: Throttle of the slider slots (ms): σ recomputes descriptors, band and k only distances.
-SIGMA_THROTTLE_MS = 150
-DISTANCE_THROTTLE_MS = 40
+
+class BandSlider(QLabeledDoubleRangeSlider):
+    """The energy band: two handles, each with a box to type its value in, and the keys a
+    slider has: ←/→ (or ↓/↑) move the upper end by a step, with Shift the lower end, with Ctrl
+    the whole band; Page Up/Down ten steps; Home/End to the ends."""
+
+    def __init__(self, orientation, parent=None):
+        super().__init__(orientation, parent)
+        self.setFocusPolicy(Qt.StrongFocus)
+        self._slider.setFocusPolicy(Qt.StrongFocus)
+
+    def keyPressEvent(self, event):  # noqa: N802 - Qt's name
+        key, modifiers = event.key(), event.modifiers()
+        step = self.singleStep()
+        moves = {Qt.Key_Left: -step, Qt.Key_Down: -step, Qt.Key_Right: step, Qt.Key_Up: step,
+                 Qt.Key_PageDown: -10 * step, Qt.Key_PageUp: 10 * step}
+        low, high = self.value()
+        bottom, top = self.minimum(), self.maximum()
+        if key in moves:
+            delta = moves[key]
+            if modifiers & Qt.ControlModifier:
+                delta = min(max(delta, bottom - low), top - high)
+                low, high = low + delta, high + delta
+            elif modifiers & Qt.ShiftModifier:
+                low = min(max(low + delta, bottom), high)
+            else:
+                high = max(min(high + delta, top), low)
+        elif key == Qt.Key_Home:
+            low = bottom
+        elif key == Qt.Key_End:
+            high = top
+        else:
+            super().keyPressEvent(event)
+            return
+        self.setValue((low, high))
+        event.accept()
+
 
 
 class SteerDock(Dock):
@@ -43,13 +76,17 @@ class SteerDock(Dock):
         form.addRow("Descriptor", self.kind_box)
 
         self.band_label = QLabel("Energy band (log E)", body)
-        self.band_slider = QDoubleRangeSlider(Qt.Horizontal, body)
-        self.band_slider.setToolTip("The energies (or times) eq. (11) sums over")
+        self.band_slider = BandSlider(Qt.Horizontal, body)
+        self.band_slider.setToolTip("The energies (or times) eq. (11) sums over: drag the "
+                                    "handles, type a value in their boxes, or use the arrow "
+                                    "keys (Shift: the lower end, Ctrl: the whole band)")
         self.band_value = QLabel(body)
         self.band_slider.valueChanged.connect(self._show_band)
-        self._throttled_band = qthrottled(self._apply_band, timeout=DISTANCE_THROTTLE_MS,
-                                          parent=self)
+        # a drag applies its latest value once per turn of the event loop (as fast as the
+        # machine draws), and its last one on release
+        self._latest_band = Latest(self._apply_band, self)
         self.band_slider.valueChanged.connect(self._on_band_moved)
+        self.band_slider.sliderReleased.connect(self._latest_band.flush)
         form.addRow(self.band_label)
         form.addRow(self.band_slider)
         form.addRow(self.band_value)
@@ -58,19 +95,20 @@ class SteerDock(Dock):
         self.sigma_slider.setRange(1, 20)
         self.sigma_slider.setValue(int(p.variance))
         self.sigma_slider.setToolTip("σ of the log-normal energy filters, in multiples of δ "
-                                     "(paper: 7)")
-        self._throttled_sigma = qthrottled(lambda v: self._set(variance=float(v)),
-                                           timeout=SIGMA_THROTTLE_MS, parent=self)
+                                     "(paper: 7); the box takes a typed value, the arrow "
+                                     "keys step it")
+        self._latest_sigma = Latest(lambda v: self._set(variance=float(v)), self)
         self.sigma_slider.valueChanged.connect(self._on_sigma_moved)
+        self.sigma_slider.sliderReleased.connect(self._latest_sigma.flush)
         form.addRow("σ / δ", self.sigma_slider)
 
         self.k_slider = QLabeledSlider(Qt.Horizontal, body)
         self.k_slider.setRange(1, 200)
         self.k_slider.setValue(p.n_matches)
         self.k_slider.setToolTip("How many best matches get a line")
-        self._throttled_k = qthrottled(lambda v: self._set(n_matches=int(v)),
-                                       timeout=DISTANCE_THROTTLE_MS, parent=self)
+        self._latest_k = Latest(lambda v: self._set(n_matches=int(v)), self)
         self.k_slider.valueChanged.connect(self._on_k_moved)
+        self.k_slider.sliderReleased.connect(self._latest_k.flush)
         form.addRow("Matches k", self.k_slider)
 
         self.scale_box = QComboBox(body)
@@ -128,15 +166,15 @@ class SteerDock(Dock):
 
     def _on_band_moved(self, value) -> None:
         if not self._updating:
-            self._throttled_band(tuple(value))
+            self._latest_band.push(tuple(value))
 
     def _on_sigma_moved(self, value) -> None:
         if not self._updating:
-            self._throttled_sigma(value)
+            self._latest_sigma.push(value)
 
     def _on_k_moved(self, value) -> None:
         if not self._updating:
-            self._throttled_k(value)
+            self._latest_k.push(value)
 
     def _apply_band(self, value) -> None:
         d = self.session.descriptors

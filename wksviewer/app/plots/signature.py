@@ -1,6 +1,11 @@
 """Paper Fig. 4: the signatures of the pick, its best match and its true correspondent against
 the descriptor's axis (log energy for the WKS, log time for the HKS), the band of eq. (11)
-shaded and the Fields dock's energy marked."""
+shaded and the Fields dock's energy marked.
+
+:class:`SignatureArtists` makes the axes' artists once and afterwards changes only their data
+(what a live view wants: a pick moves three curves, nothing is cleared and laid out again);
+:func:`draw_signature` draws the figure in one go with it (what a saved figure wants).
+"""
 
 from __future__ import annotations
 
@@ -11,7 +16,8 @@ import numpy as np
 
 from ...core.descriptors import DESCRIPTOR_NAMES
 
-__all__ = ["SignatureDrawing", "signature_axes", "draw_signature", "draw_signatures",
+__all__ = ["SignatureDrawing", "SignatureArtists", "signature_axes", "draw_signature",
+           "draw_signatures",
            "PICK_COLOR", "BEST_COLOR", "TRUE_COLOR"]
 
 #: Curve colors: the pick, its best match, its true correspondent (the paper's Fig. 4 draws
@@ -32,11 +38,12 @@ VALUE_LABELS = {
 }
 _STYLES = {"pick": (PICK_COLOR, "-", 2.0), "best": (BEST_COLOR, "--", 1.6),
            "true": (TRUE_COLOR, ":", 2.2)}
+_KEYS = ("pick", "best", "true")
 
 
 @dataclass
 class SignatureDrawing:
-    """What :func:`draw_signature` drew.
+    """What was drawn.
 
     Attributes
     ----------
@@ -58,50 +65,147 @@ def signature_axes(figure):
     return figure.add_subplot()
 
 
+class SignatureArtists:
+    """The artists of the signature figure on ``ax``, made once; :meth:`update` changes them."""
+
+    def __init__(self, ax):
+        self.ax = ax
+        self.lines = {}
+        for key in _KEYS:
+            color, style, width = _STYLES[key]
+            (self.lines[key],) = ax.plot([], [], style, color=color, lw=width, visible=False)
+        # the band: x in data units, y over the whole axes
+        self.band = ax.axvspan(0.0, 1.0, color="#9aa5b1", alpha=0.25, lw=0, visible=False)
+        self.marker = ax.axvline(0.0, color="#d0402b", lw=1.0, alpha=0.8, visible=False)
+        self.message = ax.text(0.5, 0.5, "", ha="center", va="center", transform=ax.transAxes,
+                               color="gray")
+        ax.grid(True, alpha=0.25)
+        self._kind = None
+        self._titled = None
+        self._legend_labels = None
+        self._legend_handles = ()
+
+    def update(self, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
+               marker: Optional[float] = None, log_y: bool = False,
+               message: str = "") -> SignatureDrawing:
+        """Show ``curves`` = {"pick" | "best" | "true": (label, (M,) values)} against ``axis``.
+
+        ``band`` = (low, high) in axis units is shaded; ``marker`` draws a vertical line;
+        ``log_y`` puts the values on a log scale (when all are positive). With no axis or no
+        curves, ``message`` says what is missing.
+        """
+        ax = self.ax
+        drawn = SignatureDrawing()
+        if kind != self._kind:
+            ax.set_xlabel(AXIS_LABELS.get(kind, "axis"))
+            ax.set_ylabel(VALUE_LABELS.get(kind, "signature"))
+            self._kind = kind
+        name = DESCRIPTOR_NAMES.get(kind, kind)
+        empty = axis is None or not curves
+        # short: the legend above the axes says whose curves they are
+        title = f"{name} signature (paper Fig. 4)" if empty else ""
+        if title != self._titled:
+            ax.set_title(title, fontsize=10)
+            self._titled = title
+        self.message.set_text(message or "Pick a vertex to see its signature." if empty else "")
+        self.message.set_visible(empty)
+        for key, line in self.lines.items():
+            if not empty and key in curves:
+                label, values = curves[key]
+                values = np.asarray(values, np.float64)
+                line.set_data(axis, values)
+                line.set_label(label)
+                line.set_visible(True)
+                drawn.curves[key] = values
+            else:
+                line.set_visible(False)
+                line.set_label("_hidden")
+        show_band = not empty and band is not None
+        if show_band:
+            self.band.set_x(float(band[0]))
+            self.band.set_width(float(band[1]) - float(band[0]))
+            self.band.set_label("band of eq. (11)" if kind == "wks" else
+                                "band of the L2 distance")
+            drawn.band = (float(band[0]), float(band[1]))
+        self.band.set_visible(show_band)
+        if not show_band:
+            self.band.set_label("_hidden")
+        show_marker = not empty and marker is not None
+        if show_marker:
+            self.marker.set_xdata([marker, marker])
+            self.marker.set_label("e of the Fields dock" if kind == "wks" else
+                                  "t of the Fields dock")
+            drawn.marker = float(marker)
+        self.marker.set_visible(show_marker)
+        if not show_marker:
+            self.marker.set_label("_hidden")
+        scale = "linear"
+        if not empty and log_y:
+            positive = [v[v > 0] for v in drawn.curves.values()]
+            if all(p.size for p in positive):
+                scale = "log"
+        if ax.get_yscale() != scale:
+            ax.set_yscale(scale)
+        if not empty:
+            ax.set_xlim(float(axis[0]), float(axis[-1]))
+            self._value_limits(drawn.curves.values(), scale)
+        self._legend(empty)
+        return drawn
+
+    def _value_limits(self, curves, scale: str) -> None:
+        """The value axis: on a linear scale from 0 to a top that grows at once when a curve
+        needs more and shrinks only when the curves use less than half of it (so picks one
+        after the other keep their axis, and a live view redraws only its curves)."""
+        ax = self.ax
+        if scale == "log":
+            ax.relim(visible_only=True)
+            ax.autoscale_view(scalex=False)
+            return
+        values = [v[np.isfinite(v)] for v in curves]
+        values = [v for v in values if v.size]
+        if not values:
+            return
+        low = min(0.0, min(float(v.min()) for v in values))
+        high = max(float(v.max()) for v in values)
+        bottom, top = ax.get_ylim()
+        if not (high <= top and high >= low + 0.5 * (top - low) and bottom <= low):
+            top = high + 0.06 * (high - low) if high > low else low + 1.0
+        ax.set_ylim(low - 0.04 * (top - low), top)
+
+    def animated(self) -> list:
+        """The artists a pick changes (drawn over a cached background by a live view)."""
+        legend = self.ax.get_legend()
+        return [*self.lines.values(), self.band, self.marker] + ([legend] if legend else [])
+
+    def _legend(self, empty: bool) -> None:
+        """The legend, above the axes (never over the curves), in three columns: made again
+        when the artists it lists change, its texts changed in place when only they do."""
+        ax = self.ax
+        handles = tuple([] if empty else [a for a in (*self.lines.values(), self.band,
+                                                      self.marker) if a.get_visible()])
+        labels = tuple(h.get_label() for h in handles)
+        legend = ax.get_legend()
+        if labels == self._legend_labels:
+            return
+        if legend is not None and handles == self._legend_handles:
+            for text, label in zip(legend.get_texts(), labels):
+                text.set_text(label)
+        else:
+            if legend is not None:
+                legend.remove()
+            if handles:
+                ax.legend(handles, labels, fontsize=7.5, loc="lower left", ncols=3,
+                          bbox_to_anchor=(0.0, 1.01, 1.0, 0.1), mode="expand", frameon=False,
+                          borderaxespad=0.0, handlelength=1.8, columnspacing=1.0)
+        self._legend_handles = handles
+        self._legend_labels = labels
+
+
 def draw_signature(ax, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
                    marker: Optional[float] = None, log_y: bool = False,
                    message: str = "") -> SignatureDrawing:
-    """Draw ``curves`` = {"pick" | "best" | "true": (label, (M,) values)} against ``axis``.
-
-    ``band`` = (low, high) in axis units is shaded; ``marker`` draws a vertical line;
-    ``log_y`` puts the values on a log scale (when all are positive). With no axis or no
-    curves, ``message`` says what is missing.
-    """
-    drawn = SignatureDrawing()
-    ax.clear()
-    ax.set_xlabel(AXIS_LABELS.get(kind, "axis"))
-    ax.set_ylabel(VALUE_LABELS.get(kind, "signature"))
-    name = DESCRIPTOR_NAMES.get(kind, kind)
-    if axis is None or not curves:
-        ax.set_title(f"{name} signature (paper Fig. 4)", fontsize=10)
-        ax.text(0.5, 0.5, message or "Pick a vertex to see its signature.",
-                ha="center", va="center", transform=ax.transAxes, color="gray")
-        return drawn
-    for key in ("pick", "best", "true"):
-        if key in curves:
-            label, values = curves[key]
-            values = np.asarray(values, np.float64)
-            color, style, width = _STYLES[key]
-            ax.plot(axis, values, style, color=color, lw=width, label=label)
-            drawn.curves[key] = values
-    if band is not None:
-        ax.axvspan(band[0], band[1], color="#9aa5b1", alpha=0.25, lw=0,
-                   label="band of eq. (11)" if kind == "wks" else "band of the L2 distance")
-        drawn.band = (float(band[0]), float(band[1]))
-    if marker is not None:
-        ax.axvline(marker, color="#d0402b", lw=1.0, alpha=0.8,
-                   label="e of the Fields dock" if kind == "wks" else "t of the Fields dock")
-        drawn.marker = float(marker)
-    if log_y:
-        positive = [v[v > 0] for v in drawn.curves.values()]
-        if all(p.size for p in positive):
-            ax.set_yscale("log")
-    ax.set_xlim(float(axis[0]), float(axis[-1]))
-    ax.set_title(f"{name} signature of the picked vertex, its best match and its true "
-                 f"correspondent (paper Fig. 4)", fontsize=10)
-    ax.legend(fontsize=8, loc="best", framealpha=0.8)
-    ax.grid(True, alpha=0.25)
-    return drawn
+    """Draw the signature figure on ``ax`` in one go (see :meth:`SignatureArtists.update`)."""
+    return SignatureArtists(ax).update(axis, kind, curves, band, marker, log_y, message)
 
 
 def draw_signatures(ax, axis: np.ndarray, kind: str, curves, title: str = "",

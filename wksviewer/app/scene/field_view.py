@@ -9,7 +9,7 @@ from typing import Optional
 import numpy as np
 from qtpy.QtWidgets import QVBoxLayout, QWidget
 
-from .viewer import PairView, Viewports
+from .viewer import PairView, Viewports, set_point_array
 
 __all__ = ["FieldView"]
 
@@ -45,6 +45,14 @@ class FieldView(QWidget):
         self.log_scale = False
         self.markers = [self.pair.marker(slot, "field-marker", MARKER_COLOR, 14)
                         for slot in (0, 1)]
+        self.captions = []
+        for slot in (0, 1):
+            self.plotter.subplot(0, slot)
+            caption = self.plotter.add_text(" ", position="upper_left", font_size=8,
+                                            color="white", name=f"field-caption-{slot}",
+                                            render=False)
+            caption.SetVisibility(False)
+            self.captions.append(caption)
 
     @property
     def meshes(self) -> list:
@@ -91,7 +99,7 @@ class FieldView(QWidget):
         if bounds is not None:
             renderer.ResetCamera(bounds)
             renderer.GetActiveCamera().Zoom(1.4)  # the bounding sphere leaves wide margins
-        self.render()
+        self.pair.request_render()
 
     def show_field(self, fields, title: str, colormap: str = "inferno",
                    symmetric: bool = False, shared: bool = True, log_scale: bool = False) -> None:
@@ -127,7 +135,7 @@ class FieldView(QWidget):
                 continue
             values = np.asarray(field, np.float64)
             self.fields[slot] = values
-            surface.point_data["field"] = values
+            set_point_array(surface, "field", values)
             actor.GetMapper().ScalarVisibilityOn()
             ranges.append(_range([values] if not shared else present, symmetric))
             actor.GetMapper().SetScalarRange(*ranges[-1])
@@ -139,15 +147,15 @@ class FieldView(QWidget):
             self.color_range = ranges[0]
         for slot in (0, 1):
             self._caption(slot)
-        self.render()
+        self.pair.request_render()
 
     def _caption(self, slot: int) -> None:
-        """Top-left text of a viewport: which mesh, which field, its color range."""
-        self.plotter.subplot(0, slot)
-        name = f"field-caption-{slot}"
+        """Top-left text of a viewport: which mesh, which field, its color range (one text
+        actor per viewport, its text changed in place)."""
+        caption = self.captions[slot]
         mesh = self.meshes[slot]
         if mesh is None:
-            self.plotter.remove_actor(name, reset_camera=False)
+            caption.SetVisibility(False)
             return
         text = f"{SLOT_NAMES[slot]}: {mesh.name}"
         field = self.fields[slot]
@@ -155,8 +163,8 @@ class FieldView(QWidget):
             low, high = self.actors[slot].GetMapper().GetScalarRange()
             scale = "log colors" if self.log_scale else "colors"
             text += f"\n{self.title}\n{scale} {low:.3g} … {high:.3g}"
-        self.plotter.add_text(text, position="upper_left", font_size=8, color="white",
-                              name=name)
+        caption.SetText(2, text)  # 2: the upper left corner
+        caption.SetVisibility(True)
 
     def show_markers(self, points) -> None:
         """One white dot per viewport at ``points[slot]`` ((3,) or None): the pick."""
@@ -168,9 +176,10 @@ class FieldView(QWidget):
                 continue
             poly.points = np.asarray(point, np.float64).reshape(1, 3)
             actor.SetVisibility(True)
-        self.render()
+        self.pair.request_render()
 
     def render(self) -> None:
+        """Render now (a frame asked for is otherwise drawn when the event loop comes round)."""
         self.pair.render()
 
     def screenshot(self) -> np.ndarray:

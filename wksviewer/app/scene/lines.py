@@ -16,7 +16,30 @@ import numpy as np
 import pyvista as pv
 import vtk
 
-__all__ = ["CrossLines", "world_to_display"]
+__all__ = ["CrossLines", "world_to_display", "match_colors", "GOOD_ERROR", "FAIR_ERROR"]
+
+#: A matched pair within this geodesic error (÷ √area) of the truth is drawn green.
+GOOD_ERROR = 0.05
+#: Within this, orange; beyond it, red.
+FAIR_ERROR = 0.15
+_GREEN, _ORANGE, _RED, _PLAIN = (46, 204, 64), (255, 153, 0), (230, 40, 40), (90, 200, 250)
+
+
+def match_colors(errors: Optional[np.ndarray], count: int) -> np.ndarray:
+    """(count, 3) uint8 colors of matched pairs: green within :data:`GOOD_ERROR` of the truth,
+    orange within :data:`FAIR_ERROR`, red beyond; one plain color where the truth is not known
+    (``errors`` None, or NaN for a pair a partial truth cannot judge)."""
+    out = np.empty((count, 3), np.uint8)
+    out[:] = _PLAIN
+    if errors is None:
+        return out
+    errors = np.asarray(errors, float)
+    judged = ~np.isnan(errors)
+    errors = np.where(judged, errors, np.inf)
+    out[judged] = _RED
+    out[judged & (errors <= FAIR_ERROR)] = _ORANGE
+    out[judged & (errors <= GOOD_ERROR)] = _GREEN
+    return out
 
 
 def world_to_display(renderer, points: np.ndarray) -> np.ndarray:

@@ -17,11 +17,12 @@ import numpy as np
 import pyvista as pv
 import vtk
 from pyvistaqt import QtInteractor
+from qtpy.QtCore import QTimer
 
 from .lines import CrossLines, world_to_display
 
-__all__ = ["Scene", "PairView", "Viewports", "lookup_table", "world_to_display",
-           "distance_range", "SURFACE_COLOR"]
+__all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
+           "world_to_display", "distance_range", "SURFACE_COLOR"]
 
 SURFACE_COLOR = "#d8d8d8"
 PICK_COLOR = "#ff2bd6"
@@ -53,7 +54,19 @@ def _points(points: np.ndarray) -> pv.PolyData:
     return poly
 
 
-def _bounds(meshes) -> Optional[list]:
+def set_point_array(surface: pv.PolyData, name: str, values) -> None:
+    """Write ``values`` into the surface's point array ``name`` in place (no new VTK array,
+    the mapper sees one modified array), or add it if its size differs."""
+    values = np.asarray(values)
+    array = surface.point_data.get(name)
+    if array is not None and array.shape == values.shape:
+        array[...] = values
+        surface.point_data.VTKObject.GetArray(name).Modified()
+    else:
+        surface.point_data[name] = np.asarray(values, np.float64)
+
+
+def mesh_bounds(meshes) -> Optional[list]:
     """[x0, x1, y0, y1, z0, z1] around the meshes given (None entries skipped), or None."""
     present = [m for m in meshes if m is not None]
     if not present:
@@ -86,13 +99,42 @@ def distance_range(distances, log_scale: bool = True) -> tuple[float, float]:
 
 class Viewports(QtInteractor):
     """A pyvistaqt render widget with two viewports side by side (A left, B right); files
-    dropped on its left half go to A, on its right half to B (when ``on_drop`` is given)."""
+    dropped on its left half go to A, on its right half to B (when ``on_drop`` is given).
+
+    :meth:`request_render` asks for a frame: however many times it is called, the window is
+    rendered once, when the event loop comes round (a single-shot zero timer), so an action
+    that changes colors, markers and lines costs one render per viewport.
+    """
 
     def __init__(self, parent=None, on_drop=None, multi_samples: Optional[int] = None):
         kwargs = {} if multi_samples is None else {"multi_samples": multi_samples}
         super().__init__(parent, shape=(1, 2), border=False, auto_update=False, **kwargs)
         self.on_drop = on_drop
         self.setAcceptDrops(on_drop is not None)
+        self._frame_timer = QTimer(self, singleShot=True, interval=0)
+        self._frame_timer.timeout.connect(self.render_now)
+
+    def request_render(self) -> None:
+        """Render once the current turn of the event loop is over (one frame for many asks)."""
+        if not getattr(self, "_closed", False):
+            self._frame_timer.start()
+
+    def render_now(self) -> None:
+        """Render at once (a frame asked for and not yet drawn is drawn now)."""
+        self._frame_timer.stop()
+        self.iren.interactor.EnableRenderOn()
+        if not getattr(self, "_closed", False):
+            self.render()
+
+    def suppress_interactor_render(self) -> None:
+        """Until the next frame of :meth:`render_now` (or the next turn of the event loop),
+        the interactor's own renders (its style's, at the end of a mouse gesture) do nothing."""
+        self.iren.interactor.EnableRenderOff()
+        QTimer.singleShot(0, self.iren.interactor.EnableRenderOn)
+
+    def close(self) -> None:
+        self._frame_timer.stop()
+        super().close()
 
     def dragEnterEvent(self, event):  # noqa: N802 - Qt's name
         if event.mimeData().hasUrls():
@@ -126,6 +168,7 @@ class PairView:
         self.meshes = [None, None]
         self.surfaces: list[Optional[pv.PolyData]] = [None, None]
         self.surface_actors = [None, None]
+        self._bounds = [None, None]  # of each mesh, computed once
         self.linked = True
         for renderer in self.renderers:
             renderer.set_background("#26292e", top="#3b4048")
@@ -133,6 +176,14 @@ class PairView:
         # window's shortcuts; the window offers what matters through its menus
         plotter.iren.interactor.RemoveObservers("CharEvent")
         plotter.iren.clear_key_event_callbacks()
+        # Every frame, however it was asked for (ours, or the interactor's while rotating),
+        # first fits each camera's clipping range to what it must show: with linked cameras
+        # both meshes, so a rotation in B's viewport (where VTK fits the range to B alone)
+        # cannot cut away the front of A.
+        plotter.ren_win.AddObserver("StartEvent", lambda *_: self.fit_clipping())
+        style = plotter.iren.interactor.GetInteractorStyle()
+        if style is not None:
+            style.SetAutoAdjustCameraClippingRange(False)
 
     def put_surface(self, slot: int, mesh, name: str, array: str, normals: bool = False,
                     **add_mesh):
@@ -141,8 +192,9 @@ class PairView:
         later (and vertex normals, with ``normals``); returns the actor (None for None)."""
         self.plotter.subplot(0, slot)
         self.meshes[slot] = mesh
+        self._bounds[slot] = None if mesh is None else mesh_bounds([mesh])
         if self.surface_actors[slot] is not None:
-            self.plotter.remove_actor(name, reset_camera=False)
+            self.plotter.remove_actor(name, reset_camera=False, render=False)
         self.surfaces[slot] = self.surface_actors[slot] = None
         if mesh is None:
             return None
@@ -154,8 +206,9 @@ class PairView:
         surface.point_data[array] = np.zeros(mesh.n_vertices)
         if normals:
             surface.set_active_scalars(None)
+        # render=False: pyvista would render the whole window for each actor it adds
         actor = self.plotter.add_mesh(surface, name=name, reset_camera=False,
-                                      show_scalar_bar=False, **add_mesh)
+                                      show_scalar_bar=False, render=False, **add_mesh)
         self.surfaces[slot], self.surface_actors[slot] = surface, actor
         return actor
 
@@ -167,12 +220,38 @@ class PairView:
         actor = self.plotter.add_mesh(poly, color=color, point_size=size,
                                       render_points_as_spheres=True, pickable=False,
                                       name=f"{name}-{slot}", reset_camera=False,
-                                      show_scalar_bar=False)
+                                      show_scalar_bar=False, render=False)
         actor.SetVisibility(False)
         return poly, actor
 
-    def bounds(self) -> Optional[list]:
-        return _bounds(self.meshes)
+    def bounds(self, slot: Optional[int] = None) -> Optional[list]:
+        """Bounds of the mesh in ``slot``, or of both meshes (None if there is none)."""
+        if slot is not None:
+            return self._bounds[slot]
+        present = [b for b in self._bounds if b is not None]
+        if not present:
+            return None
+        low = np.min([b[0::2] for b in present], axis=0)
+        high = np.max([b[1::2] for b in present], axis=0)
+        return [low[0], high[0], low[1], high[1], low[2], high[2]]
+
+    def fit_clipping(self) -> None:
+        """Fit each renderer's clipping range to the meshes its camera shows: both when the
+        cameras are linked (one camera), else its own."""
+        both = self.bounds()
+        for slot, renderer in enumerate(self.renderers):
+            bounds = both if self.linked else self._bounds[slot]
+            if bounds is not None:
+                renderer.ResetCameraClippingRange(bounds)
+            else:
+                renderer.ResetCameraClippingRange()
+
+    def request_render(self) -> None:
+        """One frame, when the event loop comes round (see :class:`Viewports`); a plain
+        pyvista plotter (off screen, the paper's pictures) renders when its picture is taken."""
+        ask = getattr(self.plotter, "request_render", None)
+        if ask is not None:
+            ask()
 
     def set_linked(self, linked: bool) -> None:
         """Share one camera between A and B (linked) or give B its own copy (free)."""
@@ -183,15 +262,10 @@ class PairView:
             self.renderers[1].camera = self.renderers[0].camera.copy()
 
     def render(self) -> None:
-        """Render now."""
-        bounds = self.bounds()
-        for renderer in self.renderers:
-            # a linked camera must not clip the other mesh: fit the clipping range to both
-            if self.linked and bounds is not None:
-                renderer.ResetCameraClippingRange(bounds)
-            else:
-                renderer.ResetCameraClippingRange()
-        self.plotter.render()
+        """Render now (screenshots and tests want the frame; others ask for one with
+        :meth:`request_render`). The clipping range is fitted as the frame starts."""
+        now = getattr(self.plotter, "render_now", None)
+        (now or self.plotter.render)()
 
     def screenshot(self) -> np.ndarray:
         """(h, w, 3) uint8 image of the render window as it is now."""
@@ -207,17 +281,11 @@ class Scene(PairView):
     plotter : Viewports
     on_pick : callable(slot, vertex), optional
         Called when a left click without drag lands on a surface.
-    request_render : callable(), optional
-        Asks for a frame (the window coalesces them); by default :meth:`render`.
     """
 
-    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None,
-                 request_render: Optional[Callable[[], None]] = None):
+    def __init__(self, plotter, on_pick: Optional[Callable[[int, int], None]] = None):
         super().__init__(plotter)
         self.on_pick = on_pick
-        # software rendering costs a good part of a second a frame: a caller may coalesce the
-        # frames asked for while it updates (the window does); render() always renders now
-        self.request_render = request_render or self.render
         self.log_scale = True
         self.colormap = "turbo"
         self.lut = lookup_table(self.colormap)
@@ -312,9 +380,11 @@ class Scene(PairView):
         self.picker.PickFromListOn()
         # On the style, not the interactor: a press makes the style grab the focus, and from
         # then on only the style hears the mouse (vtkSubjectHelper's focus), release included.
+        # Ahead of pyvista's own observers (priority), so that a click can tell the style's
+        # release not to render: the pick asks for the one frame it needs.
         style = interactor.GetInteractorStyle()
-        style.AddObserver("LeftButtonPressEvent", self._on_press)
-        style.AddObserver("LeftButtonReleaseEvent", self._on_release)
+        style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
+        style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
 
     # ------------------------------------------------------------------ picking
 
@@ -327,6 +397,9 @@ class Scene(PairView):
         if start is None or abs(x - start[0]) > CLICK_TOLERANCE or \
                 abs(y - start[1]) > CLICK_TOLERANCE:
             return  # a drag: the camera moved, nothing is picked
+        # a click moved nothing the last frame did not show: the style's frame at the end of
+        # its rotation would be a copy (the next frame switches rendering back on)
+        self.plotter.suppress_interactor_render()
         hit = self.pick_at(x, y)
         if hit is not None and self.on_pick is not None:
             self.on_pick(*hit)
@@ -393,7 +466,7 @@ class Scene(PairView):
             if d is None:
                 actor.GetMapper().ScalarVisibilityOff()
             else:
-                surface.point_data["distance"] = np.asarray(d, np.float64)
+                set_point_array(surface, "distance", d)
                 actor.GetMapper().ScalarVisibilityOn()
         self.scalar_bar.SetVisibility(bool(present))
         self.scalar_title.SetVisibility(bool(present))
@@ -503,7 +576,7 @@ class Scene(PairView):
         else:
             for slot, renderer in enumerate(self.renderers):
                 if self.meshes[slot] is not None:
-                    renderer.ResetCamera(_bounds([self.meshes[slot]]))
+                    renderer.ResetCamera(self.bounds(slot))
                     self._fit(renderer, [self.meshes[slot]])
         self.request_render()
 
