@@ -98,6 +98,28 @@ class Probe:
 
                 setattr(canvas, method, timed)
         self.values = []  # (time, value) of what each main render showed
+        # a resized view renders again (a dock that changed its size moved the layout)
+        from qtpy.QtCore import QEvent, QObject
+
+        probe = self
+
+        class Resizes(QObject):
+            def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
+                if event.type() == QEvent.Resize:
+                    now = time.perf_counter()
+                    probe.events.append(("resize", "main", now, now))
+                return False
+
+        self._resizes = Resizes()
+        window.viewports.installEventFilter(self._resizes)
+        # when the session's new descriptors and distances are there (maybe from a thread)
+        for signal in ("descriptors_changed", "distances_changed"):
+            getattr(window.session, signal).connect(
+                lambda *_, n=signal: self._mark(n.split("_")[0]))
+
+    def _mark(self, name):
+        now = time.perf_counter()
+        self.events.append(("session", name, now, now))
 
     def _start(self, key):
         self._open[key] = time.perf_counter()
@@ -124,19 +146,19 @@ def _busy(window) -> bool:
 
 
 def _settle(app, probe, quiet_ms=400, limit_s=30.0, window=None):
-    """Run the event loop until nothing has rendered or drawn for ``quiet_ms`` (and the
-    window owes nothing); returns the time the last render or draw ended."""
+    """Run the event loop until nothing has rendered or drawn for ``quiet_ms`` since the window
+    last owed something (descriptors computing in a thread); returns the time the last render
+    or draw ended."""
     start = time.perf_counter()
+    owed = start
     while True:
         app.processEvents()
         time.sleep(0.002)
         now = time.perf_counter()
-        last = max([e[3] for e in probe.events] + [start])
         if window is not None and _busy(window):
-            continue
-        if now - last > quiet_ms / 1000 and now - start > quiet_ms / 1000:
-            return last
-        if now - start > limit_s:
+            owed = now  # what it computes will be drawn after this
+        last = max([e[3] for e in probe.since(start)] + [start])
+        if now - max(last, owed) > quiet_ms / 1000 or now - start > limit_s:
             return last
 
 
@@ -148,13 +170,17 @@ def _stage_row(probe, t0, t_session, t_last):
             renders[name] = renders.get(name, 0) + 1
     windows = [e for e in events if e[0] == "win"]
     plots = [e for e in events if e[0] == "plot"]
+    marks = {name: 1e3 * (end - t0) for kind, name, _, end in events if kind == "session"}
     return {
         "session_ms": None if t_session is None else 1e3 * (t_session - t0),
+        "descriptors_at_ms": marks.get("descriptors"),
+        "distances_at_ms": marks.get("distances"),
         "renders": renders,
         "render_ms": 1e3 * sum(e[3] - e[2] for e in windows),
         "window_renders": {n: sum(1 for e in windows if e[1] == n) for n in ("main", "fields")},
         "plot_draws": len(plots),
         "plot_ms": 1e3 * sum(e[3] - e[2] for e in plots),
+        "view_resizes": sum(1 for e in events if e[0] == "resize"),
         "total_ms": 1e3 * (t_last - t0),
     }
 
@@ -352,6 +378,8 @@ def measure(args) -> dict:
             _settle(app, probe, window=window)
         # ---- descriptor switch
         if "kind" in args.actions:
+            session.set_pick(0, _facing_vertices(window, 0, 1)[0])
+            _settle(app, probe, window=window)
             box_widget = _steer(window, "kind_box")
             switches = []
             for index in (1, 0):
@@ -361,6 +389,9 @@ def measure(args) -> dict:
                 t_session = time.perf_counter()
                 t_last = _settle(app, probe, window=window)
                 switches.append(_stage_row(probe, t0, t_session, t_last))
+                switches[-1]["problem"] = getattr(session, "descriptors_problem", None)
+                switches[-1]["kind"] = session.parameters.kind
+                switches[-1]["wall_ms"] = 1e3 * (time.perf_counter() - t0)
             row["kind"] = switches
         # ---- rotation: idle, then while a spectrum computes
         if "rotate" in args.actions:
@@ -470,9 +501,10 @@ def report(all_results) -> None:
                 else:
                     print(f"| {row['run']} | {row['ready_s']:.1f} | {row['answered_s']:.1f} |")
             continue
-        print("| size | action | session ms | renders (main A/B, fields A/B) | render ms | "
-              "plot draws / ms | event → frame ms |")
-        print("|---|---|---|---|---|---|---|")
+        print("| size | action | session call ms | descriptors / distances in at ms | renders "
+              "(main A/B, fields A/B) | render ms | plot draws / ms | view resized | "
+              "event → frame ms |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for size, row in result["sizes"].items():
             for action in ("pick", "kind"):
                 for i, stage in enumerate(row.get(action, [])):
@@ -482,18 +514,21 @@ def report(all_results) -> None:
                     counts = "/".join(str(r.get(k, 0)) for k in ("main-A", "main-B", "fields-A",
                                                                   "fields-B"))
                     label = action if action == "pick" else ("WKS→HKS" if i == 0 else "HKS→WKS")
-                    print(f"| {size} | {label} | {_fmt(stage['session_ms'], 1)} | {counts} | "
+                    print(f"| {size} | {label} | {_fmt(stage['session_ms'], 1)} | "
+                          f"{_fmt(stage.get('descriptors_at_ms'))} / "
+                          f"{_fmt(stage.get('distances_at_ms'))} | {counts} | "
                           f"{_fmt(stage['render_ms'])} | {stage['plot_draws']} / "
-                          f"{_fmt(stage['plot_ms'])} | {_fmt(stage['total_ms'])} |")
+                          f"{_fmt(stage['plot_ms'])} | {stage.get('view_resizes', 0)} | "
+                          f"{_fmt(stage['total_ms'])} |")
             for action in ("sigma", "band"):
                 if action in row:
                     d = row[action]
-                    print(f"| {size} | {action} drag | | | | | {d['updates_per_s']:.1f} updates/s, "
+                    print(f"| {size} | {action} drag | | | | | | | {d['updates_per_s']:.1f} updates/s, "
                           f"release → frame {d['release_to_frame_ms']:.0f} ms, last value "
                           f"{'drawn' if d['last_drawn_is_last'] else 'NOT drawn'} |")
             if "rotate" in row:
                 d = row["rotate"]
-                print(f"| {size} | rotate | | | | | frame {d['idle_median_ms']:.0f} ms idle "
+                print(f"| {size} | rotate | | | | | | | frame {d['idle_median_ms']:.0f} ms idle "
                       f"(max {d['idle_max_ms']:.0f}), {d['busy_median_ms']:.0f} ms while a "
                       f"spectrum computes (max {d['busy_max_ms']:.0f}; running: "
                       f"{d['spectrum_running']}); A clipped after rotating B: "
