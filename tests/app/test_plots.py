@@ -12,3 +12,35 @@ def test_band_samples_spread_inside_the_band():
     np.testing.assert_array_equal(picks, [20, 25, 30, 35, 40])
     assert band_samples(100, None, at_most=3).tolist() == [0, 50, 99]
     assert band_samples(100, (7, 8)).tolist() == [7]
+
+
+def _inside(figure, artist) -> bool:
+    box = artist.get_window_extent(figure.canvas.get_renderer())  # an Agg canvas
+    frame = figure.bbox
+    return (box.x0 >= frame.x0 - 0.5 and box.x1 <= frame.x1 + 0.5 and box.y0 >= frame.y0 - 0.5
+            and box.y1 <= frame.y1 + 0.5)
+
+
+def test_signature_labels_and_legend_fit_a_docks_figure():
+    """At a dock's size (1000 × 200 px) every label is inside the figure (the scaled HKS's
+    y-label was cut at both ends) and the legend sits above the axes, not over the curves
+    (issue 16, 3)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from wksviewer.app.plots.signature import draw_signature
+
+    axis = np.linspace(-6, 0.4, 100)
+    curves = {"pick": ("picked: A vertex 100", np.exp(-axis ** 2)),
+              "best": ("best match: B vertex 230", np.exp(-axis ** 2) * 1.01),
+              "true": ("true correspondent: B vertex 100 (rank 12)", np.exp(-axis ** 2) * 0.99)}
+    for kind in ("wks", "hks", "shks"):
+        figure = Figure(figsize=(10, 2.0), dpi=100, layout="constrained")
+        FigureCanvasAgg(figure)
+        ax = figure.add_subplot()
+        draw_signature(ax, axis, kind, curves, band=(-5.0, -1.0))
+        figure.canvas.draw()
+        for artist in (ax.xaxis.label, ax.yaxis.label, ax.get_legend()):
+            assert _inside(figure, artist), (kind, artist)
+        legend = ax.get_legend().get_window_extent(figure.canvas.get_renderer())
+        assert legend.y0 >= ax.get_window_extent().y1 - 1  # above the axes

@@ -82,8 +82,11 @@ class FigureWidget(QWidget):
     def _draw_now(self) -> None:
         for artist in self.animated():
             artist.set_animated(True)  # a legend made anew is a new artist
-        self._lay_out()
         key = (self.background_key(), self.canvas.width(), self.canvas.height())
+        if key[0] is None:
+            # a figure drawn anew each time (no background to keep) has new labels each time
+            self._layout_due = True
+        self._lay_out()
         if self._background is not None and key[0] is not None and key == self._background_key:
             self.draws["blit"] += 1
             self.canvas.restore_region(self._background)

@@ -34,7 +34,8 @@ AXIS_LABELS = {
 VALUE_LABELS = {
     "wks": "WKS(x, e)   (1/area)",
     "hks": "HKS(x, t)   (1/area)",
-    "shks": "HKS(x, t) / (c + Σ e^(−λt))   (1/area)",
+    # two short lines: a dock's axes are too short for the formula and its unit in one
+    "shks": "HKS / (c + Σ e^(−λt))\n(1/area)",
 }
 _STYLES = {"pick": (PICK_COLOR, "-", 2.0), "best": (BEST_COLOR, "--", 1.6),
            "true": (TRUE_COLOR, ":", 2.2)}
@@ -98,7 +99,7 @@ class SignatureArtists:
         drawn = SignatureDrawing()
         if kind != self._kind:
             ax.set_xlabel(AXIS_LABELS.get(kind, "axis"))
-            ax.set_ylabel(VALUE_LABELS.get(kind, "signature"))
+            ax.set_ylabel(VALUE_LABELS.get(kind, "signature"), fontsize=9)
             self._kind = kind
         name = DESCRIPTOR_NAMES.get(kind, kind)
         empty = axis is None or not curves

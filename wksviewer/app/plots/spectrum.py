@@ -66,6 +66,12 @@ def _ramp(n: int, name: str = "Blues"):
     return [cmap(0.35 + 0.6 * i / max(n - 1, 1)) for i in range(n)]
 
 
+def _legend(ax, fontsize: float) -> None:
+    """The legend beside the axes, on the right (never over the curves)."""
+    ax.legend(fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0, frameon=False, handlelength=1.5)
+
+
 def _rug(ax, values, color) -> None:
     """Ticks at the eigenvalues along the bottom: where the filters pick up weight."""
     ax.plot(values, np.full(values.shape[0], -0.04), "|", color=color, ms=6, alpha=0.6,
@@ -110,7 +116,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
                 color=SLOT_COLORS[i % 2], label=name)
     ax.set_yscale("log")
     ax.yaxis.set_minor_formatter(NullFormatter())
-    ax.legend(fontsize=7, loc="lower right")
+    _legend(ax, 7)
     ax.grid(True, which="both", alpha=0.2)
 
     ax = ax_ratio
@@ -125,7 +131,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
         if sigma is not None:
             ax.axhspan(-sigma, sigma, color=SLOT_COLORS[0], alpha=0.12,
                        label=f"±σ of the WKS filters (σ = {sigma:.3g})")
-        ax.legend(fontsize=7, loc="upper right", framealpha=0.7)
+        _legend(ax, 7)
         ax.grid(True, alpha=0.2)
     else:
         ax.text(0.5, 0.5, waiting or "Open a second mesh to compare spectra.", ha="center",
@@ -146,7 +152,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
         for j, e in enumerate(drawn.wks_energies):
             ax.plot(lambdas, drawn.wks_curves[:, j], color=colors[j], lw=1.3,
                     label=f"e = {e:.2f}" if j in (0, len(drawn.wks_energies) - 1) else None)
-        ax.legend(fontsize=6, loc="upper left")
+        _legend(ax, 6)
     else:
         ax.text(0.5, 0.5, "Choose the WKS to see its filters.", ha="center", va="center",
                 transform=ax.transAxes, color="gray")
@@ -165,7 +171,7 @@ def draw_spectrum(axes, spectra_evals: Sequence[np.ndarray], names: Sequence[str
         for j, t in enumerate(drawn.heat_times):
             ax.plot(lambdas, drawn.heat_curves[:, j], color=colors[j], lw=1.3,
                     label=f"t = {t:.2g}" if j in (0, len(drawn.heat_times) - 1) else None)
-        ax.legend(fontsize=6, loc="upper right")
+        _legend(ax, 6)
     _rug(ax, reference, SLOT_COLORS[0])
     ax.set_xscale("log")
     ax.set_ylim(-0.08, 1.08)
