@@ -71,9 +71,20 @@ def report_numbers(results: Sequence[FigureResult], settings, datasets) -> dict:
     })
 
 
+def _rows(records: list) -> str:
+    """A list of dicts as one table: a header of their keys, a row each."""
+    keys = list(dict.fromkeys(k for record in records for k in record))
+    head = "".join(f"<th>{html.escape(str(k))}</th>" for k in keys)
+    body = "".join("<tr>" + "".join(f"<td>{_cell(r.get(k, ''))}</td>" for k in keys) + "</tr>"
+                   for r in records)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
 def _cell(value) -> str:
     if isinstance(value, dict):
         return _table(value)
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, dict) for v in value):
+        return _rows(list(value))
     if isinstance(value, (list, tuple)):
         if len(value) > 12 and all(isinstance(v, (int, float)) for v in value):
             return f"<span class='muted'>{len(value)} values (in {NUMBERS})</span>"
