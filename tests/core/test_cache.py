@@ -69,14 +69,16 @@ def test_relative_cache_folder_is_made_absolute_and_relative_xdg_is_refused_alou
 
 def test_stale_temporary_files_are_removed_on_the_next_run(tmp_path):
     """A write killed with SIGKILL leaves its temporary file; an hour later it is debris."""
-    stale = tmp_path / ".tmp-0123.npz.abcd"
-    fresh = tmp_path / ".tmp-4567.npz.efgh"  # may be a write that is running right now
-    for path in (stale, fresh):
+    stale = tmp_path / f".tmp-{'0123' * 8}.npz.abcd"
+    fresh = tmp_path / f".tmp-{'4567' * 8}.npz.efgh"  # may be a write that is running now
+    foreign = tmp_path / ".tmp-notes.txt"  # another program's: never the cache's to remove
+    for path in (stale, fresh, foreign):
         path.write_bytes(b"x" * 1000)
     hour_ago = time.time() - 3700
-    os.utime(stale, (hour_ago, hour_ago))
+    for path in (stale, foreign):
+        os.utime(path, (hour_ago, hour_ago))
     compute_spectrum(bumpy_ellipsoid(1), 5, cache=tmp_path)
-    assert not stale.exists() and fresh.exists()
+    assert not stale.exists() and fresh.exists() and foreign.exists()
     assert len(list(tmp_path.glob("*.npz"))) == 1  # the spectrum itself was written
     assert remove_stale_temporaries(tmp_path) == []  # once per folder and process
 

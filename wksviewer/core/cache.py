@@ -49,6 +49,8 @@ LIMIT_ENV = "WKSVIEWER_CACHE_LIMIT"
 DEFAULT_LIMIT = 2 * 1024 ** 3
 #: A file of the cache: the name cache_key makes.
 _OWN_NAME = re.compile(r"[0-9a-f]{32}\.npz")
+#: What atomic_write names its temporary file while it writes one of those.
+_OWN_TEMPORARY = re.compile(re.escape(TEMPORARY_PREFIX) + r"[0-9a-f]{32}\.npz\..+")
 _UNITS = {"": 1, "b": 1, "k": 1024, "kb": 1024, "kib": 1024, "m": 1024 ** 2, "mb": 1024 ** 2,
           "mib": 1024 ** 2, "g": 1024 ** 3, "gb": 1024 ** 3, "gib": 1024 ** 3,
           "t": 1024 ** 4, "tb": 1024 ** 4, "tib": 1024 ** 4}
@@ -82,9 +84,10 @@ def cache_dir() -> Path:
 
 
 def remove_stale_temporaries(folder: Path, older_than: float = STALE_AFTER) -> list[Path]:
-    """Delete the temporary files a killed write left in ``folder`` (``.tmp-*`` older than
-    ``older_than`` seconds; a younger one may belong to a write still running). Once per
-    folder and process. Returns the paths removed."""
+    """Delete the temporary files a killed write of a spectrum left in ``folder``
+    (``.tmp-<key>.npz.*`` older than ``older_than`` seconds; a younger one may belong to a
+    write still running; another program's ``.tmp-*`` files are left alone). Once per folder
+    and process. Returns the paths removed."""
     folder = Path(folder)
     if folder in _swept:
         return []
@@ -96,6 +99,8 @@ def remove_stale_temporaries(folder: Path, older_than: float = STALE_AFTER) -> l
     except OSError:
         return removed
     for path in candidates:
+        if not _OWN_TEMPORARY.fullmatch(path.name):
+            continue
         try:
             if path.is_file() and now - path.stat().st_mtime > older_than:
                 path.unlink()
