@@ -420,3 +420,24 @@ def test_the_eigsh_reference_is_accurate_on_three_components():
     scale = np.maximum(np.abs(evals), 1e-3 * evals[-1]) * np.linalg.norm(mass[:, None] * evecs,
                                                                          axis=0)
     assert (np.linalg.norm(residual, axis=0) / scale).max() < 1e-9
+
+
+def test_an_interior_shift_that_cannot_be_certified_restarts_below_the_spectrum(
+        sphere_problem, monkeypatch):
+    """Where the first certificate with σ inside the spectrum fails, the solve starts again
+    with σ below it (the definite shift) and its result is certified."""
+    stiffness, mass, reference = sphere_problem
+    real, calls = fast_module.certify, []
+
+    def first_fails(*args, **kwargs):
+        calls.append(args[3])
+        return "residual 2.0e-06 above 1e-06" if len(calls) == 1 else real(*args, **kwargs)
+
+    monkeypatch.setattr(fast_module, "certify", first_fails)
+    messages = []
+    evals, evecs, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True,
+                                            progress=lambda f, m: messages.append(m))
+    assert len(calls) == 2
+    assert any(m.startswith("restarting with σ below the spectrum") for m in messages)
+    assert relative_difference(evals, reference[:36]).max() < 1e-8
+    assert certificate.max_relative_error <= 1e-8

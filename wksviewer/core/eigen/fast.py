@@ -121,129 +121,149 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     progress(0.01, "factorizing L - σM (SuperLU)")
     # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
     parallel = blas_threads() > 1
-    shift = interior_shift(mass, k)
-    shifted = (stiffness - shift * sp.diags(mass)).tocsc()
-    factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
-    if factorization.backward_error(shifted, rng) > BACKWARD_ERROR:
-        # an unlucky pivot of the indefinite matrix: the definite one below the spectrum
-        shift = definite_shift(mass)
-        shifted = (stiffness - shift * sp.diags(mass)).tocsc()
-        factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
-    progress(0.03, "block Krylov: starting")
-    shifted = BlockProduct(shifted, parallel)  # for the residual estimates
+    # progress never goes back, even when a failed certificate asks for more
+    shown = 0.03
+    # σ inside the spectrum first; where its Krylov basis cannot be certified (seen with σ at
+    # 0.45 of Weyl's λ_k on two meshes of bench_spectrum's 27, none at 0.55: explicit
+    # residuals of 2e-6 and 4e-6 where the estimates said 1e-8), again from the start with σ
+    # below the spectrum, the solver's old way
+    for interior, shift in ((True, interior_shift(mass, k)), (False, definite_shift(mass))):
+        try:
+            shifted = (stiffness - shift * sp.diags(mass)).tocsc()
+            factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
+            if interior and factorization.backward_error(shifted, rng) > BACKWARD_ERROR:
+                raise _Restart("an unlucky pivot of the indefinite L - σM")
+            progress(shown, "block Krylov: starting")
+            shifted = BlockProduct(shifted, parallel)  # for the residual estimates
 
-    V = np.empty((n, max_basis), order="F")
-    T = np.zeros((max_basis, max_basis))
-    start, _, _ = orthonormalize(V, 0, rng.standard_normal((n, b)), mass)
-    V[:, :start.shape[1]] = start
-    m, last = start.shape[1], start.shape[1]  # basis size, size of the newest block
-    solves = 0
-    estimate_tolerance = tolerance
-    failures = []
-    converged = done = 0
-    shown = 0.03  # progress never goes back, even when a failed certificate asks for more
-    next_check = min(wanted + b, max_basis)
-    previous = None  # (m, pairs converged) at the previous Rayleigh–Ritz step
-    while True:
-        check_cancel(cancel)
-        block = V[:, m - last:m]
-        # C-ordered: the solve kernel reads a row at a time
-        W = factorization.solve(np.multiply(mass[:, None], block, order="C"), cancel)
-        solves += last
-        Q, C, R = orthonormalize(V, m, W, mass, recent=2 * b, sweeps=sweeps)
-        T[:m, m - last:m] = C
-        room = max_basis - m
-        if Q.shape[1] < b and room > Q.shape[1]:
-            # the Krylov space is (nearly) invariant: continue it with random directions
-            extra = min(b - Q.shape[1], room - Q.shape[1])
-            V[:, m:m + Q.shape[1]] = Q
-            filler, _, _ = orthonormalize(V, m + Q.shape[1], rng.standard_normal((n, extra)),
-                                        mass)
-            Q = np.hstack([Q, filler])
-            R = np.vstack([R, np.zeros((filler.shape[1], R.shape[1]))])
-        full = m + Q.shape[1] > max_basis or Q.shape[1] == 0
-        # until the Ritz values say how many pairs converged, the basis's growth towards its
-        # usual size (about wanted + 2.5 b √wanted) is the progress
-        shown = max(shown, 0.03 + 0.5 * min(1.0, m / expected))
-        progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
+            V = np.empty((n, max_basis), order="F")
+            T = np.zeros((max_basis, max_basis))
+            start, _, _ = orthonormalize(V, 0, rng.standard_normal((n, b)), mass)
+            V[:, :start.shape[1]] = start
+            m, last = start.shape[1], start.shape[1]  # basis size, size of the newest block
+            solves = 0
+            estimate_tolerance = tolerance
+            failures = []
+            converged = done = 0
+            next_check = min(wanted + b, max_basis)
+            previous = None  # (m, pairs converged) at the previous Rayleigh–Ritz step
+            while True:
+                check_cancel(cancel)
+                block = V[:, m - last:m]
+                # C-ordered: the solve kernel reads a row at a time
+                W = factorization.solve(np.multiply(mass[:, None], block, order="C"), cancel)
+                solves += last
+                Q, C, R = orthonormalize(V, m, W, mass, recent=2 * b, sweeps=sweeps)
+                T[:m, m - last:m] = C
+                room = max_basis - m
+                if Q.shape[1] < b and room > Q.shape[1]:
+                    # the Krylov space is (nearly) invariant: continue it with random directions
+                    extra = min(b - Q.shape[1], room - Q.shape[1])
+                    V[:, m:m + Q.shape[1]] = Q
+                    filler, _, _ = orthonormalize(V, m + Q.shape[1], rng.standard_normal((n, extra)),
+                                                mass)
+                    Q = np.hstack([Q, filler])
+                    R = np.vstack([R, np.zeros((filler.shape[1], R.shape[1]))])
+                full = m + Q.shape[1] > max_basis or Q.shape[1] == 0
+                # until the Ritz values say how many pairs converged, the basis's growth towards its
+                # usual size (about wanted + 2.5 b √wanted) is the progress
+                shown = max(shown, 0.03 + 0.5 * min(1.0, m / expected))
+                progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
 
-        # Rayleigh–Ritz on T = Vᵀ M OP V, where the rate at which pairs converge says it is
-        # worth its m×m eigenproblem (see next_check below)
-        if m >= next_check or full:
-            nw = min(wanted, m)
-            Tm = T[:m, :m]
-            # all of T by divide and conquer on both threads: faster than the subset (MRRR) in
-            # one or two (measured at m = 960: 109 against 159–179 ms)
-            theta, Y = scipy.linalg.eigh(0.5 * (Tm + Tm.T), overwrite_a=True, check_finite=False,
-                                         driver="evd")
-            # the nw lowest λ = σ + 1/θ: the negative θ (λ below σ) and the largest
-            # positive ones; θ = 0 would be an infinite λ
-            with np.errstate(divide="ignore"):
-                lowest = np.argsort(np.where(theta == 0, np.inf, shift + 1.0 / theta),
-                                    kind="stable")[:nw]
-            theta, Y = theta[lowest], Y[:, lowest]
-            ritz = shift + 1.0 / theta
-            residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
-            residual /= np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())  # (zero modes)
-            good = residual <= estimate_tolerance
-            converged = int(np.argmin(good)) if not good.all() else nw
-            # (with σ inside the spectrum the pairs near it converge first, not the lowest)
-            done = min(int(good.sum()), k)
-            shown = max(shown, 0.03 + 0.92 * done / k)
-            progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
-            edge = gap_above(ritz, k, converged)
-            if edge is None and converged == nw and wanted < n - 1:
-                wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
-            if edge is not None:
-                count_shift = 0.5 * (ritz[edge - 1] + ritz[edge])
+                # Rayleigh–Ritz on T = Vᵀ M OP V, where the rate at which pairs converge says it is
+                # worth its m×m eigenproblem (see next_check below)
+                if m >= next_check or full:
+                    nw = min(wanted, m)
+                    Tm = T[:m, :m]
+                    # all of T by divide and conquer on both threads: faster than the subset (MRRR) in
+                    # one or two (measured at m = 960: 109 against 159–179 ms)
+                    theta, Y = scipy.linalg.eigh(0.5 * (Tm + Tm.T), overwrite_a=True, check_finite=False,
+                                                 driver="evd")
+                    # the nw lowest λ = σ + 1/θ: the negative θ (λ below σ) and the largest
+                    # positive ones; θ = 0 would be an infinite λ
+                    with np.errstate(divide="ignore"):
+                        lowest = np.argsort(np.where(theta == 0, np.inf, shift + 1.0 / theta),
+                                            kind="stable")[:nw]
+                    theta, Y = theta[lowest], Y[:, lowest]
+                    ritz = shift + 1.0 / theta
+                    residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
+                    residual /= np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())  # (zero modes)
+                    good = residual <= estimate_tolerance
+                    converged = int(np.argmin(good)) if not good.all() else nw
+                    # (with σ inside the spectrum the pairs near it converge first, not the lowest)
+                    done = min(int(good.sum()), k)
+                    shown = max(shown, 0.03 + 0.92 * done / k)
+                    progress(shown, f"block Krylov: basis {m} ({done} of {k} eigenpairs converged)")
+                    edge = gap_above(ritz, k, converged)
+                    if edge is None and converged == nw and wanted < n - 1:
+                        wanted = min(wanted + guard, n - 1)  # a cluster fills the guard band
+                    if edge is not None:
+                        count_shift = 0.5 * (ritz[edge - 1] + ritz[edge])
 
-                def count():
-                    return cancellable(lambda: count_below(stiffness, mass, count_shift, rng,
-                                                           order), cancel)
+                        def count():
+                            return cancellable(lambda: count_below(stiffness, mass, count_shift, rng,
+                                                                   order), cancel)
 
-                result = certify(BlockProduct(stiffness, parallel), mass, V, m, Y, k, edge,
-                                 tolerance, cancel, solves, count_shift, count,
-                                 lambda message: progress(shown, message))
-                if isinstance(result, str):
-                    failures.append(result)
-                    # the estimate was optimistic: ask it for more and keep building
-                    estimate_tolerance /= 100.0
-                    if len(failures) >= 3:
-                        raise CertificationError("; ".join(failures))
-                else:
-                    evals, evecs, certificate = result
-                    progress(1.0, f"{k} eigenpairs certified (basis {m}, {solves} solves)")
-                    if return_certificate:
-                        return evals, evecs, certificate
-                    return evals, evecs
-            # the next Rayleigh–Ritz step where the pairs up to k + 1 (a gap above the k-th)
-            # should have converged, by the rate at which pairs converged since the last one
-            # (at first by the usual basis size), aiming a little short: a step costs about
-            # as much as two blocks, and a block too many about as much as half a step
-            remaining = expected - m
-            if previous is not None and converged > previous[1]:
-                remaining = (k + 1 - converged) * (m - previous[0]) / (converged - previous[1])
-            previous = (m, converged)
-            step = int(np.clip(0.9 * remaining, b, max(b, m // 2)))
-            next_check = m + step if edge is None else m + b
+                        result = certify(BlockProduct(stiffness, parallel), mass, V, m, Y, k, edge,
+                                         tolerance, cancel, solves, count_shift, count,
+                                         lambda message: progress(shown, message))
+                        if isinstance(result, str):
+                            if interior:
+                                raise _Restart(result)
+                            failures.append(result)
+                            # the estimate was optimistic: ask it for more and keep building
+                            estimate_tolerance /= 100.0
+                            if len(failures) >= 3:
+                                raise CertificationError("; ".join(failures))
+                        else:
+                            evals, evecs, certificate = result
+                            progress(1.0, f"{k} eigenpairs certified (basis {m}, {solves} solves)")
+                            if return_certificate:
+                                return evals, evecs, certificate
+                            return evals, evecs
+                    # the next Rayleigh–Ritz step where the pairs up to k + 1 (a gap above the k-th)
+                    # should have converged, by the rate at which pairs converged since the last one
+                    # (at first by the usual basis size), aiming a little short: a step costs about
+                    # as much as two blocks, and a block too many about as much as half a step
+                    remaining = expected - m
+                    if previous is not None and converged > previous[1]:
+                        remaining = (k + 1 - converged) * (m - previous[0]) / (converged - previous[1])
+                    previous = (m, converged)
+                    step = int(np.clip(0.9 * remaining, b, max(b, m // 2)))
+                    next_check = m + step if edge is None else m + b
 
-        if full:
-            reason = (f"no certificate within a Krylov basis of {m} vectors "
-                      f"({min(converged, k)} of {k} eigenpairs converged")
-            reason += f"; {failures[-1]})" if failures else ")"
-            raise CertificationError(reason)
-        last = Q.shape[1]
-        V[:, m:m + last] = Q
-        T[m:m + last, m - R.shape[1]:m] = R
-        m += last
+                if full:
+                    reason = (f"no certificate within a Krylov basis of {m} vectors "
+                              f"({min(converged, k)} of {k} eigenpairs converged")
+                    reason += f"; {failures[-1]})" if failures else ")"
+                    if interior:
+                        raise _Restart(reason)
+                    raise CertificationError(reason)
+                last = Q.shape[1]
+                V[:, m:m + last] = Q
+                T[m:m + last, m - R.shape[1]:m] = R
+                m += last
+
+        except _Restart as restart:
+            V = T = factorization = shifted = None  # (the next basis must not coexist with it)
+            progress(shown, f"restarting with σ below the spectrum ({restart})")
+    raise AssertionError("unreachable: the definite shift raises or returns")
+
+
+class _Restart(Exception):
+    """The Krylov basis of the interior shift cannot be certified: start again below 0."""
 
 
 #: σ of the Krylov operator ``(L − σM)⁻¹M`` as a share of Weyl's estimate of λ_k,
 #: ``4πk / area``. Inside the wanted part of the spectrum the k-th eigenvalue's gap to the
 #: next one grows by ``(λ_k / (λ_k − σ))²`` in θ = 1/(λ − σ), at the cost of the lowest ones'
-#: (in θ they move next to each other); between the two the basis is smallest. Measured at
-#: 50k vertices, k = 300 (λ_k 3723, Weyl 3770), basis for a certificate: σ below 0: 976;
-#: share 0.3: 848; 0.5 and 0.65: 768; 0.8: 1008.
+#: (in θ they move next to each other); between the two the basis is smallest. Measured on
+#: the closed torus of bench_spectrum, basis for a certificate with σ below 0 → share 0.3 /
+#: 0.4 / 0.45 / 0.55 / 0.65 / 0.8: 50k, k = 300: 976 → 848 / - / - / 768 / 768 / 1008;
+#: 20k, k = 300: 960 → - / - / 768 / 768 / - / -; 20k, k = 500: 1424 → - / 1136 / 1088 /
+#: 1232 / 1232 (0.7) / -; 5k, k = 500: 1440 → - / 1136 / 1072 / 1232 / - / -; k = 100: 480
+#: → 432 for every share from 0.4 to 0.7. At 0.45 two 50k-vertex meshes (closed k = 300,
+#: boundary k = 100) could not be certified (see :func:`fast_lowest`'s restart), at 0.55 none.
 INTERIOR_SHARE = 0.55
 
 
