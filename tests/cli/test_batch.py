@@ -134,6 +134,24 @@ def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
     assert read_grid(out / "grid.npz").root == str(folder)
 
 
+def test_a_mesh_whose_spectrum_has_no_range_is_one_failed_row(tmp_path, capsys):
+    # a single triangle has one distinct eigenvalue: no energy grid includes it, so it fails
+    # alone instead of the set's grid failing for everyone (a traceback before)
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 2)
+    triangle = folder / "triangle.obj"
+    triangle.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    out = tmp_path / "out"
+    code = main(["batch", str(folder), "-o", str(out), "--workers", "1"] + OPTIONS)
+    err = capsys.readouterr().err
+    assert code == 1 and "Traceback" not in err
+    assert f"wksviewer: error: {triangle}: the spectrum has only one distinct non-zero" in err
+    manifest = read_manifest(out / "manifest.csv")
+    assert manifest["triangle.obj"].status == "failed"
+    assert all(manifest[p.relative_to(folder).as_posix()].ok for p in paths)
+    assert read_grid(out / "grid.npz").meshes == 2
+
+
 def test_a_rerun_skips_what_is_done_and_force_redoes_it(tmp_path, capsys):
     folder = tmp_path / "set"
     paths = _write_set(folder, 4)

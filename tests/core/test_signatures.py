@@ -3,6 +3,8 @@ shared grid."""
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 import pytest
 
@@ -188,3 +190,18 @@ def test_heat_filters_are_the_hks_weights(sphere_spectrum):
                                hks_filters(sphere_spectrum.evals, grid))
     curves = heat_filters(np.array([1.0, 10.0]), np.array([0.1]))
     np.testing.assert_allclose(curves[:, 0], np.exp([-0.1, -1.0]))
+
+
+def test_a_grid_that_cannot_be_made_says_why():
+    # a one-triangle mesh's spectrum: one distinct eigenvalue; alone it is not "the spectra"
+    flat = types.SimpleNamespace(evals=np.array([1.5, 1.5]))
+    wide = types.SimpleNamespace(evals=np.array([1.0, 5.0]))
+    high = types.SimpleNamespace(evals=np.array([6.0, 9.0]))
+    with pytest.raises(ValueError, match=r"^the spectrum has only one distinct non-zero "
+                                         r"eigenvalue \(λ = 1.5, 2 eigenpairs\)"):
+        energy_grid(flat)
+    with pytest.raises(ValueError, match="share no eigenvalue range: B's spectrum has only one"):
+        energy_grid(wide, flat)
+    with pytest.raises(ValueError, match="share no eigenvalue range: the largest first "
+                                         "eigenvalue, 6, is above the smallest last one, 5"):
+        energy_grid(wide, high)

@@ -164,7 +164,13 @@ def run(args) -> int:
                 print(f"wksviewer: all {len(entries)} meshes failed; wrote {manifest_path}",
                       file=sys.stderr)
                 return 1
-            grid = set_grids([r.bounds for r in good], settings, entries[0].root)
+            try:
+                grid = set_grids([r.bounds for r in good], settings, entries[0].root)
+            except ValueError as exc:  # each has a range, but not one they all share
+                bar.done("no shared grid")
+                print(f"wksviewer: error: {entries[0].root}: {exc}: no descriptors written; "
+                      f"wrote {manifest_path}", file=sys.stderr)
+                return 1
             same_grid = grid.same_as(previous_grid)
             if not same_grid:
                 write_grid(grid_path, grid)

@@ -304,6 +304,10 @@ def spectrum_job(path: str, relative: str, settings: BatchSettings, cache) -> Ma
         digest = file_digest(Path(path))
         spectrum = compute_spectrum(mesh, settings.k, laplacian=settings.laplacian,
                                     solver=settings.solver, cache=cache)
+        # a spectrum with no range of eigenvalues gets no grid, alone or in the set: its row
+        # fails here rather than the set's grid later
+        energy_grid(spectrum, n_energies=settings.n_energies,
+                    sigma_steps=settings.sigma_steps, margin=settings.margin)
     except Exception as exc:  # noqa: BLE001 - a failed mesh is a row, never a crash
         return ManifestRow(relative, seconds=time.perf_counter() - start, status="failed",
                            error=one_line_error(exc, path))

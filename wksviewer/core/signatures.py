@@ -135,9 +135,33 @@ def _common_range(spectra) -> tuple[float, float]:
         raise ValueError("need at least one spectrum")
     first = max(float(s.evals[0]) for s in spectra)
     last = min(float(s.evals[-1]) for s in spectra)
-    if not (first > 0 and last > first):
-        raise ValueError(f"the spectra share no eigenvalue range (first {first:g}, last {last:g})")
-    return first, last
+    if first > 0 and last > first:
+        return first, last
+    # say why: a spectrum that spans nothing by itself (one distinct eigenvalue), or two
+    # ranges that do not overlap
+    flat = [(number, _no_range(s.evals)) for number, s in enumerate(spectra, 1)
+            if _no_range(s.evals)]
+    if len(spectra) == 1 and flat:
+        raise ValueError(f"the spectrum has {flat[0][1]}: an energy grid needs a range of "
+                         "eigenvalues (a mesh with more vertices has one)")
+    names = ["A's spectrum", "B's spectrum"] if len(spectra) == 2 else [
+        f"spectrum {n}" for n in range(1, len(spectra) + 1)]
+    why = "; ".join(f"{names[n - 1]} has {text}" for n, text in flat)
+    raise ValueError("the spectra share no eigenvalue range: " + (
+        why or f"the largest first eigenvalue, {first:g}, is above the smallest last one, {last:g}"))
+
+
+def _no_range(evals) -> str:
+    """'' for a spectrum with a range of non-zero eigenvalues, else what it has instead."""
+    evals = np.asarray(evals, np.float64)
+    if evals.size and evals[0] > 0 and evals[-1] > evals[0]:
+        return ""
+    if not (evals.size and evals[-1] > 0):
+        return "no non-zero eigenvalue"
+    if evals[0] <= 0:
+        return f"a first eigenvalue of {evals[0]:g} (the zero ones should have been dropped)"
+    return (f"only one distinct non-zero eigenvalue (λ = {evals[-1]:g}, {evals.size} "
+            f"eigenpair{'s' if evals.size != 1 else ''})")
 
 
 def energy_grid(*spectra: Spectrum, n_energies: int = N_ENERGIES,
