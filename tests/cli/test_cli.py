@@ -130,3 +130,12 @@ def test_a_warning_is_one_line_of_ours(pair, tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert "wksviewer: warning: the fast eigensolver could not certify its result (test)" in err
     assert "CertificationWarning" not in err and "warnings.warn" not in err
+
+
+def test_a_mistyped_command_is_said_and_opens_no_window(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("wksviewer.cli.run_view", lambda argv: pytest.fail("opened the viewer"))
+    assert main(["descripters", "a.obj"]) == 2
+    err = capsys.readouterr().err
+    assert "descripters: no such command or file (did you mean 'descriptors'?" in err
+    assert main(["view"]) == 2 and "view: no such command or file" in capsys.readouterr().err

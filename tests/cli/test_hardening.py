@@ -279,6 +279,9 @@ def test_class9_the_output_path_is_what_is_written_and_reported(files, capsys):
     assert (files["dir"] / "plain.npz").exists()
     code, err = run(["eval", files["a"], files["b"], "--k", "20", "--plot", folder], capsys)
     assert code == 2 and "is a folder" in err and not Path(f"{folder}.png").exists()
+    # perturb's output is a mesh: a folder is a folder there too, not "no extension"
+    code, err = run(["perturb", files["a"], "--kind", "noise", "-o", folder], capsys)
+    assert code == 2 and f"{folder}: is a folder" in err
 
 
 # ------------------------------------------------------------------------- 10, 11: one line
@@ -312,6 +315,7 @@ def test_class11_tracebacks_become_one_line_errors(files, capsys, tmp_path):
     tiny = _one_triangle(tmp_path / "tiny.obj")
     code, err = run(["perturb", tiny, "--kind", "sampling", "-o", tmp_path / "s.ply"], capsys)
     assert code == 2 and "decimation needs at least" in err
+    assert f"wksviewer: error: {tiny}: has 1 faces" in err  # the path as typed, not its name
     huge = tmp_path / "huge.gt.txt"
     n = load_mesh(files["b"]).n_vertices
     huge.write_text("0\n" * (n - 1) + "99999999999999999999999\n")

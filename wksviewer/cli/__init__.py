@@ -13,6 +13,8 @@ Ctrl-C cancels a running job (exit status 130).
 from __future__ import annotations
 
 import argparse
+import difflib
+import os
 import sys
 
 from . import batch, cache, descriptors, eval, paper, perturb
@@ -61,6 +63,12 @@ def _main(argv=None) -> int:
                 parser.print_help()
                 return 0
             return int(args.run(args) or 0)
+        if argv and not os.path.exists(argv[0]) and not os.path.splitext(argv[0])[1]:
+            # neither a file nor a file name: a mistyped command, not a mesh for the viewer
+            close = difflib.get_close_matches(argv[0], sorted(commands), n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            raise CommandError(f"{argv[0]}: no such command or file ({hint}commands: "
+                               f"{', '.join(sorted(commands))}; see wksviewer --help)")
         if len(argv) > 2:
             raise CommandError(f"the viewer opens one or two meshes, not {len(argv)}")
         return run_view(argv)

@@ -83,6 +83,8 @@ def run(args) -> int:
         raise CommandError(f"--strength must be 1, 2, 3, 4 or 5, got {args.strength}")
     check_range("--seed", args.seed, 0, 2 ** 32 - 1, what="an integer")
     output = Path(args.output)
+    if output.is_dir():  # the output checks' message, before the suffix's
+        output_path(output, "-o", inputs=[args.mesh])
     if output.suffix.lower() not in MESH_FORMATS:
         what = output.suffix or "a file without an extension"
         raise CommandError(f"{output}: cannot write {what}; use {', '.join(MESH_FORMATS)}")
@@ -95,8 +97,12 @@ def run(args) -> int:
     bar = TextProgress(f"{args.kind} {args.strength}")
     try:
         result = perturb(mesh, args.kind, args.strength, args.seed, progress=bar)
-    except PerturbError as exc:
-        raise CommandError(str(exc)) from None
+    except PerturbError as exc:  # the core names the mesh; the command names the file as typed
+        message = str(exc)
+        if message.startswith(f"{mesh.name}: "):
+            message = f"{args.mesh}: " + message[len(mesh.name) + 2:]
+        raise CommandError(message if message.startswith(str(args.mesh)) else
+                           f"{args.mesh}: {message}") from None
     bar.done(result.summary)
     write_output(output, lambda path: write_mesh(path, result.mesh), report=False)
     write_output(truth_path, lambda path: write_ground_truth(path, result.ground_truth),
