@@ -171,3 +171,17 @@ def test_the_solver_process_runs_below_the_window(meshes):
                               threading.Event(), "fine.obj", started=started)
     assert outcome == "succeeded"
     assert seen and seen[-1] == min(mine + NICENESS, 19)
+
+
+def test_the_distance_kernels_are_loaded_off_the_gui_thread():
+    """warm_kernels loads both distance kernels, in float32 (the app's) and float64, in a thread."""
+    from wksviewer.app.workers import warm_kernels
+    from wksviewer.core import distance
+
+    thread = warm_kernels()
+    assert thread is not threading.current_thread()
+    thread.join(120)
+    assert not thread.is_alive()
+    for kernel in (distance._wks_kernel, distance._l2_kernel):
+        kinds = {str(signature[0]) for signature in kernel.signatures}
+        assert {"array(float32, 1d, C)", "array(float64, 1d, C)"} <= kinds, kinds

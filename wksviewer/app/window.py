@@ -30,7 +30,8 @@ from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
-from .workers import PAIR_THREADS, DescriptorRunner, Job, JobKind, ThreadJob, spectrum_job
+from .workers import (PAIR_THREADS, DescriptorRunner, Job, JobKind, ThreadJob, spectrum_job,
+                      warm_kernels)
 
 __all__ = ["MainWindow", "MESH_FILTER"]
 
@@ -72,6 +73,7 @@ class MainWindow(QMainWindow):
         self.dock_layout = DockLayout(self, self.settings)
         # a new σ, kind or N recomputes the descriptors in a thread, the latest request winning
         self.descriptor_runner = DescriptorRunner(self.session, parent=self)
+        warm_kernels()  # the first pick then finds the distance kernels loaded
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
         #: The errors the open error dialog lists (all that came while it was open).

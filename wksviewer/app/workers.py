@@ -43,7 +43,8 @@ from ..core.correspondence import CorrespondenceError
 from ..core.eigen import DENSE_LIMIT
 
 __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "ProcessJob",
-           "DescriptorRunner", "plain_error", "SUBPROCESS_MIN_VERTICES", "PAIR_THREADS"]
+           "DescriptorRunner", "warm_kernels", "plain_error", "SUBPROCESS_MIN_VERTICES",
+           "PAIR_THREADS"]
 
 log = logging.getLogger(__name__)
 
@@ -557,3 +558,26 @@ class DescriptorRunner:
         """Block until no computation runs (for scripts and tests)."""
         job = self.job
         return True if job is None else job.wait(timeout)
+
+
+# ---------------------------------------------------------------- compiled kernels
+
+def warm_kernels() -> threading.Thread:
+    """Load the distance kernels (numba, cached on disk; compiled on a fresh install) in a
+    background thread, while the window opens and the spectra compute: the first pick, and the
+    first switch to the HKS's L2 distance, otherwise wait for it on the GUI thread (a third of
+    a second from the cache, seconds to compile). The dispatchers are thread safe: a pick that
+    comes first waits for the same load."""
+    def run():
+        import numpy as np
+
+        from ..core.distance import METRICS, feature_distance
+
+        for dtype in (np.float32, np.float64):
+            query, many = np.ones(4, dtype), np.ones((3, 4), dtype)
+            for metric in METRICS:
+                feature_distance(metric, query, many)
+
+    thread = threading.Thread(target=run, name="wksviewer kernels", daemon=True)
+    thread.start()
+    return thread
