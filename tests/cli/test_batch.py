@@ -28,6 +28,7 @@ from wksviewer.core.meshio import write_mesh
 from wksviewer.core.shapes import bumpy_ellipsoid, torus
 
 from .cluster import ROOT, environment as _environment
+from .interrupt import interruptible
 
 K = 24
 OPTIONS = ["--k", str(K), "--energies", "40"]
@@ -288,7 +289,8 @@ def test_ctrl_c_stops_the_local_cluster_cleanly(tmp_path):
                "--cache", str(tmp_path / "cache"), "--workers", "2"] + OPTIONS
     # its own process group, as a shell's foreground job: Ctrl-C reaches it and its workers
     batch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                             env=_environment(), cwd=ROOT, text=True, start_new_session=True)
+                             env=_environment(), cwd=ROOT, text=True, start_new_session=True,
+                             preexec_fn=interruptible)
     lines = []
     reader = threading.Thread(target=lambda: lines.extend(batch.stderr), daemon=True)
     reader.start()

@@ -23,6 +23,8 @@ from wksviewer.core import load_mesh
 from wksviewer.core.meshio import write_mesh
 from wksviewer.core.shapes import bumpy_ellipsoid, ellipsoid, icosphere
 
+from .interrupt import interruptible
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -166,7 +168,7 @@ def test_class3_ctrl_c_during_a_write_leaves_the_old_file_and_no_temporary(files
     args = [t.format(**{k: str(v) for k, v in files.items()}) for t in template]
     child = subprocess.Popen([sys.executable, "-c", _HOOK.format(root=str(ROOT)), str(marker),
                               str(at)] + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                             text=True)
+                             text=True, preexec_fn=interruptible)
     deadline = time.monotonic() + 120
     while not marker.exists() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
