@@ -345,13 +345,18 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, thr
                 outcome, payload = "failed", plain_error(exc, label)
         else:
             outcome, payload = "failed", f"{label}: {message[1]}"
+    _reap(process, channel)
+    return outcome, payload
+
+
+def _reap(process, channel) -> None:
+    """Wait for a finished (or terminated) child and release its message queue."""
     process.join(5)
     if process.is_alive():  # pragma: no cover - SIGTERM is not ignored by the child
         process.kill()
         process.join(1)
     channel.close()
     channel.join_thread()
-    return outcome, payload
 
 
 def _cached_spectrum(mesh, k: int, cache):
@@ -498,12 +503,7 @@ class ProcessJob(Job):
                 outcome = "cancelled"
             else:
                 outcome, payload = "failed", f"{self.label}: {message[1]}"
-        process.join(5)
-        if process.is_alive():  # pragma: no cover - SIGTERM is not ignored by the child
-            process.kill()
-            process.join(1)
-        channel.close()
-        channel.join_thread()
+        _reap(process, channel)
         return outcome, payload
 
 
