@@ -589,7 +589,7 @@ def figure_6(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
 
 def figure_7(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
     """The greedy matching of Sec. 3.4 with 40 feature points."""
-    from ..app.docks.match import FAIR_ERROR, GOOD_ERROR, MatchResult
+    from ..app.scene.lines import FAIR_ERROR, GOOD_ERROR, match_colors
     from ..core.matching import match_pair
     from . import render
 
@@ -601,7 +601,7 @@ def figure_7(bench: Workbench, dataset: DataSet, out: Path) -> FigureResult:
     result = match_pair(a, b, d.values[0], d.values[1], d.metric, d.delta, None, MATCH_POINTS,
                         MATCH_CANDIDATES, truth, cancel=bench.cancel)
     matching, errors = result.matching, result.errors
-    colors = MatchResult(matching, errors, None, 0, "wks").colors()
+    colors = match_colors(errors, len(matching))
     bench.status(0.7, "Fig. 7: picture")
     image = render.match_view([a, b], a.vertices[matching.source], b.vertices[matching.target],
                               colors)
