@@ -68,6 +68,39 @@ def test_a_saved_session_comes_back_whole(make_window, meshes, spectra, qtbot, t
     assert np.allclose(s2.distances[0], s1.distances[0])
 
 
+def test_a_ground_truth_loaded_before_a_swap_is_saved_for_the_mesh_it_lists(
+        make_window, meshes, spectra, qtbot, tmp_path):
+    first = make_window()
+    first.open_paths([meshes["a"], meshes["b"]])
+    wait_ready(qtbot, first)
+    n = first.session.slots[1].mesh.n_vertices
+    truth = tmp_path / "truth.txt"  # line j: the vertex of A that vertex j of B is
+    truth.write_text("".join(f"{(j + 3) % n}\n" for j in range(n)))
+    assert first.load_correspondence_file(str(truth))
+    first.swap()  # the file's lines are now the vertices of the mesh in A
+    first.session.set_pick(0, 10)
+    path = tmp_path / "swapped.json"
+    assert save_session(first, path)
+    data = json.loads(path.read_text())
+    assert data["correspondence"] == "truth.txt" and data["correspondence_of"] == "A"
+    assert data["meshes"][0]["file"] == str(meshes["b"])
+
+    second = make_window()
+    open_session(second, str(path))
+    _restored(qtbot, second, (0, 10))
+    assert second.last_error is None
+    s1, s2 = first.session, second.session
+    assert s2.correspondence_slot == 0 == s1.correspondence_slot
+    assert np.array_equal(s2.source_of_target(), s1.source_of_target())
+    assert s2.summary()["true"] == s1.summary()["true"] == 13
+    # and a file that says something else is one clear line
+    data["correspondence_of"] = "C"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    with pytest.raises(SessionFileError, match="correspondence_of"):
+        read_session(bad)
+
+
 def test_a_perturbed_copy_and_a_shape_made_in_code_are_saved_by_their_recipe_and_a_file(
         make_window, qtbot, tmp_path):
     first = make_window(session=Session(Parameters(n_eigenpairs=K)))

@@ -261,6 +261,9 @@ class Session:
         :attr:`perturbation` changed.
     ``match_changed()``
         :attr:`match` or :attr:`match_lines_visible` changed.
+    ``cache_changed()``
+        The on-disk spectrum cache lost spectra (cleared, or pruned to its cap): a view that
+        says which spectra are cached looks again. Nothing in the session changes.
     """
 
     def __init__(self, parameters: Parameters | None = None):
@@ -309,7 +312,7 @@ class Session:
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
                      "correspondence_changed", "slots_swapped", "field_changed",
-                     "perturbation_changed", "match_changed"):
+                     "perturbation_changed", "match_changed", "cache_changed"):
             setattr(self, name, Event(name))
 
     # ------------------------------------------------------------------ slots
@@ -516,7 +519,7 @@ class Session:
 
     # ------------------------------------------------------------------ correspondence
 
-    def set_correspondence(self, mapping, path: Optional[str] = None):
+    def set_correspondence(self, mapping, path: Optional[str] = None, slot: int = 1):
         """Set the ground truth B → A, or clear it with None.
 
         Parameters
@@ -527,6 +530,10 @@ class Session:
             gives it, or the ``ground_truth`` of a :class:`~wksviewer.core.perturb.Perturbation`).
         path : str, optional
             The file it came from (None for a map made in the session).
+        slot : int
+            The slot whose vertices the map is indexed by: 1 (B, the usual), or 0 for a map
+            A → B (a file loaded for B before the slots were swapped, as a session saved after
+            a swap restores it).
 
         Raises
         ------
@@ -537,21 +544,24 @@ class Session:
             if isinstance(mapping, Correspondence):
                 mapping = mapping.source_of_target
             mapping = np.asarray(mapping)
-            n_a, n_b = (s.mesh.n_vertices if s.mesh is not None else None for s in self.slots)
+            listed, other = SLOT_NAMES[slot], SLOT_NAMES[1 - slot]
+            n_other, n_listed = (self.slots[i].mesh.n_vertices
+                                 if self.slots[i].mesh is not None else None
+                                 for i in (1 - slot, slot))
             if mapping.ndim != 1 or not np.issubdtype(mapping.dtype, np.integer):
-                raise CorrespondenceError(f"a ground truth is a (n_B,) integer map, got "
+                raise CorrespondenceError(f"a ground truth is a (n_{listed},) integer map, got "
                                           f"{mapping.dtype} {mapping.shape}")
-            if n_b is not None and mapping.shape[0] != n_b:
+            if n_listed is not None and mapping.shape[0] != n_listed:
                 raise CorrespondenceError(f"the ground truth has {mapping.shape[0]} entries, "
-                                          f"but B has {n_b} vertices")
-            top = n_a if n_a is not None else int(mapping.max(initial=-1)) + 1
+                                          f"but {listed} has {n_listed} vertices")
+            top = n_other if n_other is not None else int(mapping.max(initial=-1)) + 1
             if mapping.size and (mapping.min() < -1 or mapping.max() >= top):
                 raise CorrespondenceError(f"the ground truth holds {mapping.min()}.."
-                                          f"{mapping.max()}, but a vertex of A is -1 (none) or "
-                                          f"0..{top - 1}")
+                                          f"{mapping.max()}, but a vertex of {other} is -1 "
+                                          f"(none) or 0..{top - 1}")
             mapping = Correspondence(mapping, top)
         self.correspondence = mapping
-        self.correspondence_slot = 1
+        self.correspondence_slot = slot if mapping is not None else 1
         self.correspondence_path = path if mapping is not None else None
         self._drop_match()
         self.correspondence_changed.emit()

@@ -8,6 +8,7 @@ The file (``"wksviewer_session": 1``)::
     {"wksviewer_session": 1,
      "meshes": [MESH or null, MESH or null],          # A, B
      "correspondence": "gt.txt" or null,              # a ground-truth file opened for B → A
+     "correspondence_of": "B",                        # whose vertices its lines are (A after a swap)
      "parameters": {"kind": "wks", "band": [3.1, 6.0] or null, "variance": 7.0, ...},
      "pick": {"mesh": "A", "vertex": 100} or null,
      "cameras": [CAMERA, CAMERA], "linked": true}
@@ -99,6 +100,9 @@ class SavedSession:
     correspondence: Optional[str] = None
     cameras: tuple[Camera, ...] = ()
     linked: bool = True
+    #: The slot whose vertices the correspondence file's lines are: B (1), or A (0) after the
+    #: meshes were swapped (the file still maps the same mesh to the same mesh).
+    correspondence_of: int = 1
 
 
 # ---------------------------------------------------------------------- from the session
@@ -138,12 +142,10 @@ def saved_session(session: Session, cameras=(), linked: bool = True,
             raise SessionFileError(f"{SLOT_NAMES[slot]} ({mesh.name}) has no file to name in "
                                    "a session")
     pick = None if session.pick is None else (session.pick.slot, session.pick.vertex)
-    correspondence = session.correspondence_path
-    if correspondence is not None and session.correspondence_slot != 1:
-        # the file maps the vertices of the mesh now in A (the slots were swapped)
-        correspondence = None
+    correspondence = session.correspondence_path if session.correspondence is not None \
+        else None
     return SavedSession(tuple(meshes), session.parameters, pick, correspondence,
-                        tuple(cameras), bool(linked))
+                        tuple(cameras), bool(linked), session.correspondence_slot)
 
 
 def _default_truth(path: str) -> str:
@@ -239,6 +241,8 @@ def _to_json(saved: SavedSession, folder: Path) -> dict:
     return {_KEY: SESSION_VERSION, "meshes": meshes,
             "correspondence": None if saved.correspondence is None
             else _relative(saved.correspondence, folder),
+            **({} if saved.correspondence is None or saved.correspondence_of == 1
+               else {"correspondence_of": SLOT_NAMES[saved.correspondence_of]}),
             "parameters": parameters, "pick": pick,
             "cameras": [{"position": list(c.position), "focal_point": list(c.focal_point),
                          "view_up": list(c.view_up), "view_angle": c.view_angle}
@@ -389,9 +393,13 @@ def _from_json(data: dict, folder: Path) -> SavedSession:
         if meshes[slot] is None or vertex < 0:
             raise ValueError(f"pick: {raw_pick['mesh']} vertex {vertex} cannot be picked")
         pick = (slot, vertex)
-    correspondence = None
+    correspondence, correspondence_of = None, 1
     if data.get("correspondence") is not None:
         correspondence = _file(data["correspondence"], folder, "correspondence")
+        of = data.get("correspondence_of", "B")
+        if of not in SLOT_NAMES:
+            raise ValueError(f"correspondence_of: 'A' or 'B' is expected, got {of!r}")
+        correspondence_of = SLOT_NAMES.index(of)
     cameras = []
     for i, raw_camera in enumerate(data.get("cameras") or []):
         what = f"camera {i + 1}"
@@ -409,7 +417,8 @@ def _from_json(data: dict, folder: Path) -> SavedSession:
     linked = data.get("linked", True)
     if not isinstance(linked, bool):
         raise ValueError(f"linked: true or false is expected, got {linked!r}")
-    return SavedSession(tuple(meshes), parameters, pick, correspondence, tuple(cameras), linked)
+    return SavedSession(tuple(meshes), parameters, pick, correspondence, tuple(cameras), linked,
+                        correspondence_of)
 
 
 def sources_of(saved: SavedSession, meshes_read) -> list:

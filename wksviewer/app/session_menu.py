@@ -182,7 +182,7 @@ class _Restore:
         if not self._current():
             return
         if saved.correspondence is not None:
-            window.load_correspondence_file(saved.correspondence)
+            window.load_correspondence_file(saved.correspondence, saved.correspondence_of)
         window.scene_set_linked(saved.linked)
         if saved.cameras:
             _apply_cameras(window, saved.cameras)

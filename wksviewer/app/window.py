@@ -526,17 +526,19 @@ class MainWindow(QMainWindow):
         if path:
             self.load_correspondence_file(path)
 
-    def load_correspondence_file(self, path: str) -> bool:
-        a, b = (slot.mesh for slot in self.session.slots)
-        if a is None or b is None:
+    def load_correspondence_file(self, path: str, slot: int = 1) -> bool:
+        """Read a ground-truth file whose line j is vertex j of the mesh in ``slot`` (B; A
+        for a file that was loaded for B before a swap) and make it the session's."""
+        listed, other = (self.session.slots[i].mesh for i in (slot, 1 - slot))
+        if listed is None or other is None:
             self.show_error(f"{path}: open both meshes before their correspondence")
             return False
         try:
-            truth = Correspondence.read(path, a.n_vertices, b.n_vertices)
+            truth = Correspondence.read(path, other.n_vertices, listed.n_vertices)
         except CorrespondenceError as exc:
             self.show_error(str(exc))
             return False
-        self.session.set_correspondence(truth, path)
+        self.session.set_correspondence(truth, path, slot)
         self.statusBar().showMessage(f"correspondence from {Path(path).name}", 5000)
         return True
 
