@@ -50,8 +50,10 @@ def set_cache_limit(settings, limit: Optional[int]) -> list:
 class CacheDialog(QDialog):
     """Shows the cache's place and size, clears it, sets its cap (kept in ``settings``)."""
 
-    def __init__(self, parent, settings):
+    def __init__(self, parent, settings, on_change=None):
         super().__init__(parent)
+        #: Called (no arguments) after spectra were removed, so views of the cache look again.
+        self.on_change = on_change
         self.setWindowTitle("Spectrum cache")
         self.setObjectName("cache-dialog")
         self.settings = settings
@@ -108,6 +110,7 @@ class CacheDialog(QDialog):
 
     def clear(self) -> None:
         removed = clear_cache(self.usage.folder)
+        self._removed(removed)
         self.refresh()
         self.note.setText(f"Removed {len(removed)} spectr{'um' if len(removed) == 1 else 'a'}; "
                           "spectra are computed again when next needed.")
@@ -123,12 +126,18 @@ class CacheDialog(QDialog):
                 self.note.setText(str(exc))
                 return False
         removed = set_cache_limit(self.settings, limit)
+        self._removed(removed)
         self.refresh()
         cap = "no cap" if limit is None else f"cap {format_size(limit)}"
         self.note.setText(f"{cap[0].upper()}{cap[1:]}, kept between runs"
                           + (f"; removed {len(removed)} least recently used" if removed else "")
                           + ".")
         return True
+
+
+    def _removed(self, paths) -> None:
+        if paths and self.on_change is not None:
+            self.on_change()
 
 
 def install_cache_menu(window):
@@ -139,7 +148,7 @@ def install_cache_menu(window):
     action.setStatusTip("Where spectra are cached, how much space they take; clear or cap it")
 
     def show():
-        dialog = CacheDialog(window, window.settings)
+        dialog = CacheDialog(window, window.settings, window.session.cache_changed.emit)
         window.cache_dialog = dialog
         dialog.open()
 

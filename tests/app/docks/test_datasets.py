@@ -112,3 +112,27 @@ def test_a_plain_folder_is_read_in_the_background_and_one_mesh_opened(make_windo
     assert "missing: is not a folder" in window.last_error
     assert dock.table.rowCount() == 5
     broken.unlink()
+
+
+def test_the_cached_column_follows_the_cache_dialog(make_window, qtbot, batch_output, tmp_path,
+                                                    monkeypatch):
+    from wksviewer.core.cache import LIMIT_ENV
+
+    folder, _, paths = batch_output
+    monkeypatch.setenv("WKSVIEWER_CACHE_DIR", str(tmp_path / "spectra"))  # a cache of its own
+    monkeypatch.setenv(LIMIT_ENV, "none")
+    compute_spectrum(load_mesh(paths[0]), 300)  # the app's N: shape0 cached, the rest not
+    window = make_window()
+    dock = window.dock("datasets")
+    assert dock.open_folder(folder)
+    qtbot.waitUntil(lambda: dock.table.item(0, 3).text() != "reading…", timeout=30000)
+
+    def cached():
+        return {dock.table.item(r, 0).text(): dock.table.item(r, 2).text()
+                for r in range(dock.table.rowCount())}
+
+    assert cached()["shape0.obj"] == "yes" and cached()["shape1.obj"] == "no"
+    window.cache_action.trigger()
+    window.cache_dialog.clear()
+    assert cached()["shape0.obj"] == "no"  # said at once, not at the next parameter change
+    window.cache_dialog.close()

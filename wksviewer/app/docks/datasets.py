@@ -98,6 +98,7 @@ class DatasetDock(Dock):
         self._connect("descriptors_changed", slot=lambda *_: self._on_descriptors())
         self._connect("spectrum_changed", slot=lambda *_: self._refresh_cached())
         self._connect("parameters_changed", slot=lambda *_: self._refresh_cached())
+        self._connect("cache_changed", slot=lambda *_: self._refresh_cached())
         self._sync_buttons()
 
     # ---------------------------------------------------------------- opening a set
