@@ -185,10 +185,26 @@ def compute_descriptors(spectra: Sequence[Spectrum], kind: str = "wks",
         block = stacked[start:start + n]
         phi2 = (np.square(spectrum.evecs, dtype=dtype) if squared is None
                 else squared[number][:, :spectrum.k])
-        np.matmul(phi2, f.astype(dtype, copy=False), out=block)
+        np.matmul(phi2, filters_in(f, dtype), out=block)
         values.append(block)
         start += n
     return Descriptors(kind, tuple(values), axis, metric, float(delta), grid, stacked)
+
+
+#: In float32, filter values below this are 0: subnormal numbers (below 1.2e-38) make the
+#: matrix product an order of magnitude slower (the HKS's exp(−λt) at large λt: 10k vertices,
+#: k = 300, 525 ms instead of 34), and values this small add nothing a float32 sum can hold.
+FLOAT32_FILTER_FLOOR = float(np.finfo(np.float32).tiny) * 2.0 ** 24
+
+
+def filters_in(filters: np.ndarray, dtype) -> np.ndarray:
+    """``filters`` (k, M) as ``dtype`` for the product with φ²; in float32 with the values
+    below :data:`FLOAT32_FILTER_FLOOR` set to 0, so no operand is subnormal."""
+    dtype = np.dtype(dtype)
+    out = filters.astype(dtype, copy=True)
+    if dtype == np.float32:
+        out[np.abs(out) < FLOAT32_FILTER_FLOOR] = 0
+    return out
 
 
 def descriptor_arrays(descriptors: Descriptors, spectra: Sequence[Spectrum]) -> dict:
