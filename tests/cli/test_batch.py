@@ -153,6 +153,31 @@ def test_a_mesh_whose_spectrum_has_no_range_is_one_failed_row(tmp_path, capsys):
     assert read_grid(out / "grid.npz").meshes == 2
 
 
+def test_the_default_cache_is_capped_once_the_run_is_over(tmp_path, monkeypatch, capsys):
+    # a cap smaller than one spectrum: during the run the phases still find every spectrum
+    # (the descriptors are written), and after it the cache is back under its cap
+    from wksviewer.core.cache import LIMIT_ENV, cache_files
+
+    folder = tmp_path / "set"
+    paths = _write_set(folder, 3)
+    monkeypatch.setenv("WKSVIEWER_CACHE_DIR", str(tmp_path / "spectra"))
+    monkeypatch.setenv(LIMIT_ENV, "1K")
+    out = tmp_path / "out"
+    assert main(["batch", str(folder), "-o", str(out), "--workers", "1"] + OPTIONS) == 0
+    assert all((out / f"{p.relative_to(folder).as_posix()}.npz").is_file() for p in paths)
+    assert cache_files(tmp_path / "spectra") == []
+    # without a cap they stay, and a folder given with --cache is never capped
+    monkeypatch.setenv(LIMIT_ENV, "none")
+    assert main(["batch", str(folder), "-o", str(tmp_path / "out2"), "--workers", "1"]
+                + OPTIONS) == 0
+    assert len(cache_files(tmp_path / "spectra")) == 3
+    monkeypatch.setenv(LIMIT_ENV, "1K")
+    mine = tmp_path / "mine"
+    assert main(["batch", str(folder), "-o", str(tmp_path / "out3"), "--workers", "1",
+                 "--cache", str(mine)] + OPTIONS) == 0
+    assert len(cache_files(mine)) == 3
+
+
 def test_a_rerun_skips_what_is_done_and_force_redoes_it(tmp_path, capsys):
     folder = tmp_path / "set"
     paths = _write_set(folder, 4)

@@ -145,3 +145,17 @@ def test_pairs_options_are_one_line(pairs_file, tmp_path, capsys):
     bad.write_text("A,B\nonly-one.obj\n")
     assert main(["eval", "--pairs", str(bad)]) == 2
     assert "bad.csv: line 2: expected A,B or A,B,ground-truth" in capsys.readouterr().err
+
+
+def test_the_default_cache_is_capped_once_the_pairs_are_evaluated(pairs_file, tmp_path,
+                                                                   monkeypatch, capsys):
+    from wksviewer.core.cache import LIMIT_ENV, cache_files
+
+    monkeypatch.setenv("WKSVIEWER_CACHE_DIR", str(tmp_path / "spectra"))
+    monkeypatch.setenv(LIMIT_ENV, "1K")  # less than one spectrum
+    table = tmp_path / "pairs-out.csv"
+    code = main(["eval", "--pairs", str(pairs_file), "--workers", "1", "--csv", str(table)]
+                + OPTIONS)
+    assert code == 0, capsys.readouterr().err
+    assert len(read_pairs(pairs_file)) == 3 and table.is_file()  # every pair found its spectra
+    assert cache_files(tmp_path / "spectra") == []

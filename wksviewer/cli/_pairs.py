@@ -35,7 +35,7 @@ def add_pairs_arguments(p) -> None:
 
 def run_pairs(args, kinds, references) -> int:
     """``eval --pairs``, after ``eval`` checked its own options (``kinds``, ``references``)."""
-    from ..core.cache import cache_dir
+    from ..core.cache import cache_dir, prune_after_run
     from ..core.batch import BatchSettings, spectrum_job
     from ..core.evaluation import plot_path
     from ..core.evaluation.pairs import (PairResult, PairsError, pair_job, pairs_table,
@@ -104,6 +104,8 @@ def run_pairs(args, kinds, references) -> int:
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+        elif not args.cache:  # the user's cache: capped once the phases are done with it
+            prune_after_run(cache)
     bar.done(f"{len(pairs)} pairs")
     failed = [r for r in results if r.evaluation is None]
     for result in failed:

@@ -87,7 +87,7 @@ def _refuse_inputs_as_outputs(entries, outputs) -> None:
 
 
 def run(args) -> int:
-    from ..core.cache import cache_dir
+    from ..core.cache import cache_dir, prune_after_run
     from ..core.batch import (GRID_NAME, MANIFEST_NAME, descriptor_job, output_paths,
                               outputs_valid, read_grid, read_manifest, set_grids, spectrum_job,
                               write_grid, write_manifest)
@@ -198,6 +198,8 @@ def run(args) -> int:
             write_rows()
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+        elif not args.cache:  # the user's cache: capped once the phases are done with it
+            prune_after_run(cache)
     bar.done(f"{len(entries)} meshes")
     computed = len(entries) - len(reused)
     print(f"wksviewer: {len(entries)} meshes: {computed} spectrum jobs run, {len(reused)} "

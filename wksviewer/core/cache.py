@@ -36,7 +36,7 @@ from .files import TEMPORARY_PREFIX, atomic_write
 __all__ = ["cache_dir", "cache_key", "read_spectrum", "write_spectrum", "remove_stale_temporaries",
            "CacheWarning", "CACHE_FORMAT", "STALE_AFTER", "CacheUsage", "cache_usage",
            "cache_files", "is_cache_file", "clear_cache", "prune", "size_limit", "parse_size",
-           "format_size", "LIMIT_ENV", "DEFAULT_LIMIT", "EVECS_DTYPE"]
+           "format_size", "prune_after_run", "LIMIT_ENV", "DEFAULT_LIMIT", "EVECS_DTYPE"]
 
 #: Bump when the meaning of a cached file changes (3: float32 eigenvectors).
 CACHE_FORMAT = 3
@@ -301,6 +301,14 @@ def prune(folder=None, limit: Optional[int] = None, keep: Iterable = ()) -> list
         victims.append(row)
         total -= row[1]
     return _remove(victims)
+
+
+def prune_after_run(folder) -> list[Path]:
+    """Apply the user's cap (:func:`size_limit`) to ``folder``, the default cache that a run over
+    many meshes (``batch``, ``eval --pairs``) handed its workers explicitly, once the run is
+    over: during it a later phase may need every spectrum of the set, even a set larger than
+    the cap. Returns the paths removed (the least recently used first)."""
+    return prune(folder, size_limit())
 
 
 def parse_size(text) -> Optional[int]:
