@@ -13,8 +13,8 @@ matplotlib redraws (count, time), and event → last frame presented. Actions:
 * ``kind``: descriptor WKS → HKS → WKS;
 * ``rotate``: a rotation drag on B's viewport, frame times idle and while a spectrum computes.
 
-``--first-click`` instead times ``wksviewer`` alone (the demo) from process start to the
-frame that answers a click, with empty caches and then with the caches it filled.
+``wksviewer`` alone (the demo) from process start to its first click answered is
+``bench_first_click.py``.
 
 Run it on the machine's display (Xvfb at 1600×1000), once for the tree it lives in or for
 several trees (``--trees /work/base,.``: each in its own process, the same run)::
@@ -422,66 +422,6 @@ def measure(args) -> dict:
     return results
 
 
-# ====================================================================== first impression
-
-def first_click(args) -> dict:
-    """`wksviewer` alone: process start → the demo's first click answered (its frame)."""
-    code = r"""
-import os, sys, time
-t_start = float(os.environ["BENCH_T0"])
-sys.path.insert(0, os.getcwd())
-from qtpy.QtCore import QTimer
-from qtpy.QtWidgets import QApplication
-state = {}
-def poll():
-    app = QApplication.instance()
-    windows = [w for w in app.topLevelWidgets() if hasattr(w, "session") and w.isVisible()]
-    if windows:
-        w = windows[0]
-        if all(s.ready for s in w.session.slots) and "clicked" not in state:
-            renderer = w.scene.renderers[0]
-            xyz = w.session.slots[0].mesh.vertices[100]
-            renderer.SetWorldPoint(*map(float, xyz), 1.0); renderer.WorldToDisplay()
-            x, y, _ = renderer.GetDisplayPoint()
-            done = []
-            w.viewports.ren_win.AddObserver("EndEvent", lambda *_: done.append(time.time()))
-            state["clicked"] = time.time()
-            i = w.viewports.iren.interactor
-            i.SetEventInformation(int(x), int(y), 0, 0, "\0", 0); i.InvokeEvent("LeftButtonPressEvent")
-            i.SetEventInformation(int(x), int(y), 0, 0, "\0", 0); i.InvokeEvent("LeftButtonReleaseEvent")
-            state["done"] = done
-        if "done" in state and state["done"] and w.session.pick is not None:
-            last = state["done"][-1]
-            if time.time() - last > 0.3:
-                print("BENCH", state["clicked"] - t_start, last - t_start, flush=True)
-                w.close(); app.quit(); return
-    QTimer.singleShot(20, poll)
-QTimer.singleShot(20, poll)
-from wksviewer.cli import main
-main([])
-"""
-    import shutil
-
-    cache = tempfile.mkdtemp(prefix="bench-first-")
-    env = dict(os.environ, WKSVIEWER_CACHE_DIR=os.path.join(cache, "spectra"),
-               NUMBA_CACHE_DIR=os.path.join(cache, "numba"),
-               XDG_CONFIG_HOME=os.path.join(cache, "config"))
-    rows = []
-    for run in ("fresh", "again"):
-        env["BENCH_T0"] = repr(time.time())
-        out = subprocess.run([sys.executable, "-c", code], cwd=args.root, env=env,
-                             capture_output=True, text=True, timeout=600)
-        line = next((l for l in out.stdout.splitlines() if l.startswith("BENCH")), None)
-        if line is None:
-            rows.append({"run": run, "error": (out.stderr or out.stdout)[-800:]})
-            continue
-        _, ready, answered = line.split()
-        rows.append({"run": run, "ready_s": float(ready), "answered_s": float(answered)})
-    shutil.rmtree(cache, ignore_errors=True)
-    return {"tree": str(Path(args.root).resolve()), "first_click": rows,
-            "load_average": os.getloadavg()}
-
-
 # ====================================================================== the driver
 
 def _fmt(x, digits=0):
@@ -492,15 +432,6 @@ def report(all_results) -> None:
     for result in all_results:
         print(f"\n### {result['tree']}  (load average after: "
               + " ".join(f"{v:.1f}" for v in result["load_average"]) + ")")
-        if "first_click" in result:
-            print("| run | window ready → click (s) | process start → click answered (s) |")
-            print("|---|---|---|")
-            for row in result["first_click"]:
-                if "error" in row:
-                    print(f"| {row['run']} | failed: {row['error'][-200:]!r} | |")
-                else:
-                    print(f"| {row['run']} | {row['ready_s']:.1f} | {row['answered_s']:.1f} |")
-            continue
         print("| size | action | session call ms | descriptors / distances in at ms | renders "
               "(main A/B, fields A/B) | render ms | plot draws / ms | view resized | "
               "event → frame ms |")
@@ -547,13 +478,12 @@ def main(argv=None) -> int:
     parser.add_argument("--cache", default=os.path.join(tempfile.gettempdir(),
                                                         "wksviewer-bench-interaction"))
     parser.add_argument("--prepare", action="store_true", help="only compute the spectra")
-    parser.add_argument("--first-click", action="store_true")
     parser.add_argument("--root", help=argparse.SUPPRESS)
     parser.add_argument("--json", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.root:  # the measuring process of one tree
         sys.path.insert(0, args.root)
-        result = first_click(args) if args.first_click else measure(args)
+        result = measure(args)
         Path(args.json).write_text(json.dumps(result))
         return 0
     results = []
@@ -563,7 +493,6 @@ def main(argv=None) -> int:
         for name in ("sizes", "actions", "repeat", "drag_seconds", "eigenpairs", "cache"):
             command += [f"--{name.replace('_', '-')}", str(getattr(args, name))]
         command += ["--prepare"] if args.prepare else []
-        command += ["--first-click"] if args.first_click else []
         print(f"measuring {tree} …", file=sys.stderr, flush=True)
         # the window's own spectrum jobs (the rotation while one computes) find an empty cache
         env = dict(os.environ, WKSVIEWER_CACHE_DIR=tempfile.mkdtemp(prefix="bench-app-cache-"))
