@@ -185,3 +185,25 @@ def test_the_distance_kernels_are_loaded_off_the_gui_thread():
     for kernel in (distance._wks_kernel, distance._l2_kernel):
         kinds = {str(signature[0]) for signature in kernel.signatures}
         assert {"array(float32, 1d, C)", "array(float64, 1d, C)"} <= kinds, kinds
+
+
+def test_a_child_that_dies_or_will_not_stop_ends_its_job(qtbot, monkeypatch):
+    from wksviewer.app import workers
+    from wksviewer.app.workers import ProcessJob
+
+    from ._children import deaf, die
+
+    errors = []
+    job = ProcessJob("figures", die, (3,))
+    job.failed.connect(errors.append)
+    job.start()
+    qtbot.waitUntil(lambda: bool(errors), timeout=30000)
+    assert job.outcome == "failed"
+    assert errors == ["figures: the process stopped (exit code 3)"]
+    monkeypatch.setattr(workers, "CANCEL_GRACE", 0.3)
+    job = ProcessJob("figures", deaf)
+    job.start()
+    qtbot.waitUntil(lambda: job.process is not None and job.process.is_alive(), timeout=30000)
+    job.cancel()
+    qtbot.waitUntil(lambda: job.outcome == "cancelled", timeout=30000)
+    assert not job.process.is_alive()

@@ -306,43 +306,67 @@ def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, thr
     except BaseException as exc:  # noqa: BLE001
         return "failed", plain_error(exc, label)
     started(process)
-    outcome, payload = None, None
-    # a stage the solver cannot report inside (one long factorization) still shows that time
-    # passes: its message with the seconds since it began
-    stage, since, shown = (0.0, "starting the solver process"), time.monotonic(), 0
+
+    def result(message):
+        try:
+            return "succeeded", receive(message[1], message[2])
+        except (OSError, ValueError) as exc:
+            return "failed", plain_error(exc, label)
+
+    return _follow(process, channel, cancel, label, report, warn, result,
+                   "the solver process stopped (exit code {code}); the mesh may be too large "
+                   "for the memory", stage="starting the solver process")
+
+
+def _follow(process, channel, cancel: threading.Event, label: str, report: Callable,
+            warn: Callable, result: Callable, died: str, stop=None, stage: str = ""):
+    """Follow a started child's messages on ``channel`` until it ends; returns (outcome,
+    payload). The one supervision loop of the spectrum job and :class:`ProcessJob`.
+
+    ``("progress", fraction, text)`` is reported (and while a stage sends nothing for two
+    seconds or more, its text with the seconds since it began: one long factorization still
+    shows that time passes), ``("warning", text)`` warned, ``("done", ...)`` turned into the
+    outcome by ``result(message)``, ``("cancelled",)`` ends it cancelled and ``("error",
+    text)`` failed. Cancel terminates the child at once, or, given the child's ``stop``
+    event, sets it and terminates the child only if it is still busy :data:`CANCEL_GRACE`
+    seconds later. A child that ends without a word fails with ``died`` (``{code}``: its exit
+    code)."""
+    outcome, payload, deadline = None, None, None
+    since, shown, fraction = time.monotonic(), 0, 0.0
     while outcome is None:
         if cancel.is_set():
-            process.terminate()
-            outcome = "cancelled"
-            break
+            if stop is not None and deadline is None:
+                stop.set()
+                deadline = time.monotonic() + CANCEL_GRACE
+            elif stop is None or time.monotonic() > deadline:
+                process.terminate()
+                outcome = "cancelled"
+                break
         try:
             message = channel.get(timeout=0.05)
         except queue_module.Empty:
             waited = int(time.monotonic() - since)
-            if waited >= 2 and waited != shown:
+            if stage and waited >= 2 and waited != shown:
                 shown = waited
-                report(stage[0], f"{stage[1]} ({waited} s)")
+                report(fraction, f"{stage} ({waited} s)")
             if process.is_alive():
                 continue
             try:  # the last message may still be in the pipe
                 message = channel.get(timeout=0.5)
             except queue_module.Empty:
-                outcome, payload = "failed", (f"{label}: the solver process stopped (exit code "
-                                              f"{process.exitcode}); the mesh may be too large "
-                                              "for the memory")
+                outcome, payload = "failed", f"{label}: {died.format(code=process.exitcode)}"
                 break
         if message[0] == "progress":
-            if message[2] != stage[1]:
+            if message[2] != stage:
                 since, shown = time.monotonic(), 0
-            stage = (message[1], message[2])
+            fraction, stage = message[1], message[2]
             report(message[1], message[2])
         elif message[0] == "warning":
             warn(message[1])
         elif message[0] == "done":
-            try:
-                outcome, payload = "succeeded", receive(message[1], message[2])
-            except (OSError, ValueError) as exc:
-                outcome, payload = "failed", plain_error(exc, label)
+            outcome, payload = result(message)
+        elif message[0] == "cancelled":
+            outcome = "cancelled"
         else:
             outcome, payload = "failed", f"{label}: {message[1]}"
     _reap(process, channel)
@@ -472,39 +496,9 @@ class ProcessJob(Job):
         except BaseException as exc:  # noqa: BLE001
             return "failed", plain_error(exc, self.label)
         self.process = process
-        outcome, payload, deadline = None, None, None
-        while outcome is None:
-            if self._cancel.is_set():
-                if deadline is None:
-                    stop.set()
-                    deadline = time.monotonic() + CANCEL_GRACE
-                elif time.monotonic() > deadline:
-                    process.terminate()
-                    outcome = "cancelled"
-                    break
-            try:
-                message = channel.get(timeout=0.05)
-            except queue_module.Empty:
-                if process.is_alive():
-                    continue
-                try:  # the last message may still be in the pipe
-                    message = channel.get(timeout=0.5)
-                except queue_module.Empty:
-                    outcome, payload = "failed", (f"{self.label}: the process stopped (exit "
-                                                  f"code {process.exitcode})")
-                    break
-            if message[0] == "progress":
-                self._report(message[1], message[2])
-            elif message[0] == "warning":
-                self._warn(message[1])
-            elif message[0] == "done":
-                outcome, payload = "succeeded", message[1]
-            elif message[0] == "cancelled":
-                outcome = "cancelled"
-            else:
-                outcome, payload = "failed", f"{self.label}: {message[1]}"
-        _reap(process, channel)
-        return outcome, payload
+        return _follow(process, channel, self._cancel, self.label, self._report, self._warn,
+                       lambda message: ("succeeded", message[1]),
+                       "the process stopped (exit code {code})", stop=stop)
 
 
 # ---------------------------------------------------------------- descriptors
