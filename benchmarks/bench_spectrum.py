@@ -12,15 +12,19 @@ on the unit-area cotangent Laplacian:
   process that never imports wksviewer (so without the thread and memory settings
   ``import wksviewer`` makes), on L and M saved by the parent.
 
-The table gives wall times, the two ratios (baseline / fast), peak memory, the largest relative
+The table gives wall times (with ``--before DIR`` also the fast solver of another checkout, run
+just before this one's on the same mesh), the two ratios (baseline / fast), peak memory, the largest relative
 eigenvalue difference from the ``eigsh`` reference, the largest relative residual
 ‖Lφ − λMφ‖/(λ‖Mφ‖) and ‖φᵀMφ − I‖∞. Zero modes (one per component) enter the relative measures
-on the scale of 1e-3·λ_max, as in the solver's own certificate.
+on the scale of 1e-3·λ_max, as in the solver's own certificate. The last columns are the Krylov
+basis of the certified result and ``R`` where the fast solver gave up its first basis (σ inside
+the spectrum) and started again below it; a line under the row says why.
 
     python benchmarks/bench_spectrum.py --sizes 5k,20k --k 300 --shapes closed
     python benchmarks/bench_spectrum.py            # everything (the baselines at 150k are slow)
     python benchmarks/bench_spectrum.py --baselines none   # fast solver only
     python benchmarks/bench_spectrum.py --root /path/to/other/checkout   # time its fast solver
+    python benchmarks/bench_spectrum.py --before /path/to/other/checkout # both, in one run
     python benchmarks/bench_spectrum.py --pair --sizes 50k --k 300   # two spectra: in turn, at once
 """
 
@@ -192,7 +196,9 @@ def worker(shape, n_vertices, k, solver, out):
         # it (the app cancels by ending that process)
         evals, evecs, certificate = solve(stiffness, mass, k)
         extra = {"basis": certificate.basis_size, "solves": certificate.solves,
-                 "count": f"{certificate.count_below}/{certificate.returned_below}"}
+                 "count": f"{certificate.count_below}/{certificate.returned_below}",
+                 # (a checkout from before the restart has no such field: it never restarts)
+                 "restart": getattr(certificate, "restart", None)}
     else:
         evals, evecs = solve(stiffness, mass, k)
         extra = {}
@@ -203,14 +209,15 @@ def worker(shape, n_vertices, k, solver, out):
                       "n": int(stiffness.shape[0]), **extra}))
 
 
-def run_worker(shape, n_vertices, k, solver, folder, env, operators_file=None):
-    """Run one solve in a fresh process; ``solver="plain"`` needs ``operators_file``."""
+def run_worker(shape, n_vertices, k, solver, folder, env, operators_file=None, root=None):
+    """Run one solve in a fresh process, with the solvers of the checkout ``root`` (default
+    ROOT); ``solver="plain"`` needs ``operators_file``."""
     out = os.path.join(folder, f"{shape}-{n_vertices}-{k}-{solver}")
     if solver == "plain":
         command = [sys.executable, __file__, "--plain-worker", operators_file, str(k), out]
     else:
         command = [sys.executable, __file__, "--worker", shape, str(n_vertices), str(k), solver,
-                   out, "--root", str(ROOT)]
+                   out, "--root", str(root or ROOT)]
     done = subprocess.run(command, capture_output=True, text=True, env=env)
     if done.returncode != 0:
         raise RuntimeError(f"{solver} on {shape} {n_vertices} k={k} failed:\n{done.stderr}")
@@ -360,6 +367,9 @@ def main(argv=None):
                         help="comma list from eigsh,plain, or none")
     parser.add_argument("--root", default=str(ROOT),
                         help="the checkout whose solver is timed (default: this one)")
+    parser.add_argument("--before", metavar="DIR",
+                        help="also time the fast solver of this checkout (e.g. main before a "
+                             "change), on each mesh just before --root's")
     parser.add_argument("--pair", action="store_true",
                         help="time two meshes' spectra in the app's solver processes, one after "
                              "the other and both at once")
@@ -378,14 +388,16 @@ def main(argv=None):
     for line in machine_state():
         print("#", line)
     print(f"# solver from {ROOT}")
+    if args.before:
+        print(f"# before: the fast solver from {Path(args.before).resolve()}")
     if args.pair:
         pair_table(sizes, ks, args.repeat)
         print("# load average at the end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
         return
-    header = (f"{'shape':<10} {'n':>7} {'k':>4} {'fast s':>6} {'eigsh s':>7} {'x':>5} "
-              f"{'plain s':>7} {'x':>5} {'fast MiB':>8} {'eigsh MiB':>9} {'plain MiB':>9} "
-              f"{'dλ fast':>8} {'dλ plain':>8} {'res fast':>8} {'res eigsh':>9} "
-              f"{'res plain':>9} {'orth fast':>9} {'basis':>5}")
+    header = (f"{'shape':<10} {'n':>7} {'k':>4} {'fast s':>6} {'before':>6} {'eigsh s':>7} "
+              f"{'x':>5} {'plain s':>7} {'x':>5} {'fast MiB':>8} {'before':>6} {'eigsh MiB':>9} "
+              f"{'plain MiB':>9} {'dλ fast':>8} {'dλ plain':>8} {'res fast':>8} {'res eigsh':>9} "
+              f"{'res plain':>9} {'orth fast':>9} {'basis':>5} {'before':>6}  R")
     print(header)
     print("-" * len(header), flush=True)
     env = dict(os.environ)
@@ -400,7 +412,11 @@ def main(argv=None):
                 operators_file = os.path.join(folder, "operators.npz")
                 save_operators(stiffness, mass, operators_file)
                 for k in ks:
-                    runs = {"fast": run_worker(shape, n_vertices, k, "fast", folder, env)}
+                    runs = {}
+                    if args.before:
+                        runs["before"] = run_worker(shape, n_vertices, k, "fast", folder, env,
+                                                    root=Path(args.before).resolve())
+                    runs["fast"] = run_worker(shape, n_vertices, k, "fast", folder, env)
                     for name in baselines:
                         runs[name] = run_worker(shape, n_vertices, k, name, folder, env,
                                                 operators_file)
@@ -429,15 +445,21 @@ def main(argv=None):
                     fast = runs["fast"]
                     row = " ".join([
                         f"{shape:<10} {fast['n']:>7} {k:>4} {fast['seconds']:>6.1f}",
+                        cell(get("before", "seconds"), 6, ".1f"),
                         cell(get("eigsh", "seconds"), 7, ".1f"), cell(ratio("eigsh"), 5, ".1f"),
                         cell(get("plain", "seconds"), 7, ".1f"), cell(ratio("plain"), 5, ".1f"),
-                        f"{fast['peak_mib']:>8.0f}", cell(get("eigsh", "peak_mib"), 9, ".0f"),
+                        f"{fast['peak_mib']:>8.0f}", cell(get("before", "peak_mib"), 6, ".0f"),
+                        cell(get("eigsh", "peak_mib"), 9, ".0f"),
                         cell(get("plain", "peak_mib"), 9, ".0f"),
                         cell(difference("fast"), 8, ".1e"), cell(difference("plain"), 8, ".1e"),
                         f"{residual('fast'):>8.1e}", cell(residual("eigsh"), 9, ".1e"),
                         cell(residual("plain"), 9, ".1e"), f"{quality_of['fast'][1]:>9.1e}",
-                        f"{fast.get('basis', '-'):>5}"])
+                        f"{fast.get('basis', '-'):>5}", f"{get('before', 'basis') or '-':>6}",
+                        " R" if fast.get("restart") else " -"])
                     print(row, flush=True)
+                    for name in ("fast", "before"):
+                        if name in runs and runs[name].get("restart"):
+                            print(f"#   {name} restarted: {runs[name]['restart']}", flush=True)
     print("# load average at the end:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 

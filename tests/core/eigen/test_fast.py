@@ -423,10 +423,12 @@ def test_the_eigsh_reference_is_accurate_on_three_components():
 
 
 def test_an_interior_shift_that_cannot_be_certified_restarts_below_the_spectrum(
-        sphere_problem, monkeypatch):
+        sphere_problem, monkeypatch, caplog):
     """Where the first certificate with σ inside the spectrum fails, the solve starts again
-    with σ below it (the definite shift) and its result is certified."""
+    with σ below it (the definite shift) and its result is certified; the certificate and the
+    log say so, and why."""
     stiffness, mass, reference = sphere_problem
+    caplog.set_level("INFO", logger="wksviewer.core.eigen.fast")
     real, calls = fast_module.certify, []
 
     def first_fails(*args, **kwargs):
@@ -441,3 +443,15 @@ def test_an_interior_shift_that_cannot_be_certified_restarts_below_the_spectrum(
     assert any(m.startswith("restarting with σ below the spectrum") for m in messages)
     assert relative_difference(evals, reference[:36]).max() < 1e-8
     assert certificate.max_relative_error <= 1e-8
+    assert certificate.restart.startswith("residual 2.0e-06 above 1e-06, basis ")
+    assert certificate.shift == fast_module.definite_shift(mass) < 0
+    restarts = [r for r in caplog.records if "restarting with σ below" in r.getMessage()]
+    assert len(restarts) == 1 and restarts[0].levelname == "INFO"
+    assert "residual 2.0e-06" in restarts[0].getMessage()
+
+
+def test_a_certified_interior_basis_says_it_was_not_restarted(sphere_problem):
+    stiffness, mass, _ = sphere_problem
+    _, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
+    assert certificate.restart is None
+    assert certificate.shift == fast_module.interior_shift(mass, 36) > 0

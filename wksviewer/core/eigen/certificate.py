@@ -66,6 +66,11 @@ class Certificate:
         Linear solves with the factorization of ``L − σ₀M`` (one per vector).
     max_relative_error : float
         Largest certified bound on ``|λ_i − ρ_i| / ρ_i`` (see :func:`error_bounds`).
+    shift : float
+        σ₀ of the Krylov operator ``(L − σ₀M)⁻¹M`` whose basis was certified.
+    restart : str or None
+        Why a first basis, of a shift inside the spectrum, was given up and the solve
+        started again below it (None: it was not).
     """
 
     count_shift: float
@@ -76,6 +81,8 @@ class Certificate:
     basis_size: int
     solves: int
     max_relative_error: float = 0.0
+    shift: float = float("nan")
+    restart: Optional[str] = None
 
 
 #: Relative M⁻¹-norm residual every returned pair must reach; it bounds the relative
@@ -238,7 +245,9 @@ def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shi
     relative = eta / np.maximum(np.abs(rho), floor)
     worst = float(relative.max())
     if not worst <= RESIDUAL_LIMIT:
-        return f"residual {worst:.1e} above {RESIDUAL_LIMIT:.0e}"
+        pair = int(np.argmax(relative))
+        return (f"residual {worst:.1e} above {RESIDUAL_LIMIT:.0e} (pair {pair + 1} of {j}, "
+                f"ρ = {rho[pair]:.4g})")
     ascending = np.argsort(rho, kind="stable")
     if not (ascending == np.arange(j)).all():  # (usually they are in order: no copy of X)
         rho, X, eta = rho[ascending], X[:, ascending], eta[ascending]

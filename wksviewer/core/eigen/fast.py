@@ -23,6 +23,8 @@ projected operator, and a certificate at the end. Its parts, one module each:
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import math
 from typing import Optional
 
@@ -38,6 +40,8 @@ from .orthogonalization import Sweeps, orthonormalize
 from .products import BlockProduct
 from .supernodal import Factorization
 from .threads import blas_threads, cancellable
+
+log = logging.getLogger(__name__)
 
 __all__ = ["fast_lowest", "ritz_residuals", "interior_shift", "definite_shift",
            "CertificationError", "CertificationWarning", "Certificate"]
@@ -123,16 +127,22 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     parallel = blas_threads() > 1
     # progress never goes back, even when a failed certificate asks for more
     shown = 0.03
+    restart = None  # why the interior shift's basis was given up, if it was
     # σ inside the spectrum first; where its Krylov basis cannot be certified (seen with σ at
     # 0.45 of Weyl's λ_k on two meshes of bench_spectrum's 27, none at 0.55: explicit
     # residuals of 2e-6 and 4e-6 where the estimates said 1e-8), again from the start with σ
     # below the spectrum, the solver's old way
     for interior, shift in ((True, interior_shift(mass, k)), (False, definite_shift(mass))):
+        log.debug("fast_lowest: n = %d, k = %d, block %d, σ = %.6g (%s), usual basis %d",
+                  n, k, b, shift, "inside the spectrum" if interior else "below the spectrum",
+                  expected)
         try:
             shifted = (stiffness - shift * sp.diags(mass)).tocsc()
             factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
-            if interior and factorization.backward_error(shifted, rng) > BACKWARD_ERROR:
-                raise _Restart("an unlucky pivot of the indefinite L - σM")
+            error = factorization.backward_error(shifted, rng) if interior else 0.0
+            if error > BACKWARD_ERROR:
+                raise _Restart(f"an unlucky pivot of the indefinite L - σM: backward error "
+                               f"{error:.1e}")
             progress(shown, "block Krylov: starting")
             shifted = BlockProduct(shifted, parallel)  # for the residual estimates
 
@@ -209,7 +219,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                                          lambda message: progress(shown, message))
                         if isinstance(result, str):
                             if interior:
-                                raise _Restart(result)
+                                raise _Restart(f"{result}, basis {m}")
                             failures.append(result)
                             # the estimate was optimistic: ask it for more and keep building
                             estimate_tolerance /= 100.0
@@ -217,6 +227,11 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                                 raise CertificationError("; ".join(failures))
                         else:
                             evals, evecs, certificate = result
+                            certificate = dataclasses.replace(certificate, shift=shift,
+                                                              restart=restart)
+                            log.debug("fast_lowest: n = %d, k = %d certified with σ = %.6g: "
+                                      "basis %d, %d solves, residual %.1e", n, k, shift, m,
+                                      solves, certificate.max_relative_residual)
                             progress(1.0, f"{k} eigenpairs certified (basis {m}, {solves} solves)")
                             if return_certificate:
                                 return evals, evecs, certificate
@@ -244,8 +259,12 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                 T[m:m + last, m - R.shape[1]:m] = R
                 m += last
 
-        except _Restart as restart:
+        except _Restart as reason:
             V = T = factorization = shifted = None  # (the next basis must not coexist with it)
+            restart = str(reason)
+            log.info("fast_lowest: n = %d, k = %d: the Krylov basis of σ = %.6g inside the "
+                     "spectrum could not be certified (%s); restarting with σ below the "
+                     "spectrum", n, k, shift, restart)
             progress(shown, f"restarting with σ below the spectrum ({restart})")
     raise AssertionError("unreachable: the definite shift raises or returns")
 
