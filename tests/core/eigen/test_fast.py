@@ -14,7 +14,7 @@ from threadpoolctl import threadpool_limits
 
 from wksviewer.core.eigen import certificate as certificate_module
 from wksviewer.core.eigen import fast as fast_module
-from wksviewer.core.eigen import ordering, products, supernodal
+from wksviewer.core.eigen import ordering, products, refinement, supernodal
 from wksviewer.core.eigen.orthogonalization import orthonormalize
 from wksviewer.core.eigen.products import BlockProduct
 from wksviewer.core.eigen import (DENSE_LIMIT, CertificationWarning, SOLVERS,
@@ -428,6 +428,7 @@ def test_an_interior_shift_that_cannot_be_certified_restarts_below_the_spectrum(
     with σ below it (the definite shift) and its result is certified; the certificate and the
     log say so, and why."""
     stiffness, mass, reference = sphere_problem
+    monkeypatch.setattr(fast_module, "INTERIOR_MIN_K", 30)
     caplog.set_level("INFO", logger="wksviewer.core.eigen.fast")
     real, calls = fast_module.certify, []
 
@@ -450,8 +451,98 @@ def test_an_interior_shift_that_cannot_be_certified_restarts_below_the_spectrum(
     assert "residual 2.0e-06" in restarts[0].getMessage()
 
 
-def test_a_certified_interior_basis_says_it_was_not_restarted(sphere_problem):
+def test_a_certified_interior_basis_says_it_was_not_restarted(sphere_problem, monkeypatch):
     stiffness, mass, _ = sphere_problem
+    monkeypatch.setattr(fast_module, "INTERIOR_MIN_K", 30)
     _, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
     assert certificate.restart is None
     assert certificate.shift == fast_module.interior_shift(mass, 36) > 0
+
+
+def test_the_shift_is_inside_the_spectrum_only_from_interior_min_k(sphere_problem):
+    stiffness, mass, reference = sphere_problem
+    below = fast_module.definite_shift(mass)
+    assert fast_module.INTERIOR_MIN_K == 200
+    assert fast_module.krylov_shifts(mass, 199) == ((False, below),)
+    assert fast_module.krylov_shifts(mass, 200) == (
+        (True, fast_module.interior_shift(mass, 200)), (False, below))
+    evals, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
+    assert certificate.shift == below and certificate.restart is None
+    assert relative_difference(evals, reference[:36]).max() < 1e-8
+
+
+def test_refine_removes_what_lies_along_high_eigenvectors(sphere_problem):
+    """The interior shift's rounding, as refine meets it: the lowest pairs (the zero mode,
+    λ₂) contaminated along eigenvectors far above them. One definite inverse-iteration step
+    and Rayleigh–Ritz take the residual down by orders, keep X M-orthonormal and leave the
+    Ritz values those of the dense solver."""
+    stiffness, mass, _ = sphere_problem
+    evals, evecs = dense_eigh(stiffness, mass, vectors=True)
+    j = 40
+    X = np.asfortranarray(evecs[:, :j].copy())
+    rng = np.random.default_rng(3)
+    high = evecs[:, 300:] @ rng.standard_normal(evecs.shape[1] - 300)
+    high /= np.sqrt(mass @ high ** 2)
+    bad = np.array([0, 1, 5])
+    X[:, bad] += 1e-5 * high[:, None] * rng.standard_normal(3)
+    X[:, bad] -= X[:, 6:] @ (X[:, 6:].T @ (mass[:, None] * X[:, bad]))
+    q, _ = np.linalg.qr(np.sqrt(mass)[:, None] * X[:, bad])  # M-orthonormal again
+    X[:, bad] = q / np.sqrt(mass)[:, None]
+    rho, eta = certificate_module.residuals(stiffness, mass, X)
+    floor = 1e-3 * rho.max()
+    before = eta[bad] / np.maximum(rho[bad], floor)
+    assert before.min() > 1e-4
+    lu = spla.splu((stiffness - fast_module.definite_shift(mass) * sp.diags(mass)).tocsc())
+    theta = refinement.refine(stiffness, mass, X, bad, lu.solve)
+    rho, eta = certificate_module.residuals(stiffness, mass, X)
+    after = eta[bad] / np.maximum(rho[bad], floor)
+    assert after.max() < 1e-3 * before.min()
+    assert np.abs(X.T @ (mass[:, None] * X) - np.eye(j)).max() < 1e-12
+    assert np.allclose(np.sort(theta), evals[bad], rtol=1e-8, atol=1e-9)
+
+
+def test_pairs_short_of_the_residual_limit_are_refined_then_certified(sphere_problem,
+                                                                      monkeypatch):
+    """With σ inside the spectrum, a pair whose explicit residual is above the limit (as the
+    zero mode's at 150k vertices) is refined, its residual computed again, and the result
+    certified without a restart."""
+    stiffness, mass, reference = sphere_problem
+    monkeypatch.setattr(fast_module, "INTERIOR_MIN_K", 30)
+    real, calls = certificate_module.residuals, []
+
+    def first_too_large(stiffness, mass, X, **kwargs):
+        rho, eta = real(stiffness, mass, X, **kwargs)
+        calls.append(X.shape[1])
+        if len(calls) == 1:
+            eta[1] = 3e-6 * rho[1]  # λ₂ short of the limit, as rounding left it at 150k
+        return rho, eta
+
+    monkeypatch.setattr(certificate_module, "residuals", first_too_large)
+    messages = []
+    evals, evecs, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True,
+                                            progress=lambda f, m: messages.append(m))
+    assert calls[1] == 1  # the refined pair alone, again
+    assert certificate.refined == 1 and certificate.restart is None
+    assert certificate.shift == fast_module.interior_shift(mass, 36)
+    assert any(m.startswith("certifying: refining 1 eigenpairs") for m in messages)
+    assert relative_difference(evals, reference[:36]).max() < 1e-8
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+
+
+def test_too_many_pairs_short_of_the_limit_are_not_refined(sphere_problem, monkeypatch):
+    stiffness, mass, _ = sphere_problem
+    monkeypatch.setattr(fast_module, "INTERIOR_MIN_K", 30)
+    real = certificate_module.residuals
+    calls = []
+
+    def all_too_large(stiffness, mass, X, **kwargs):
+        rho, eta = real(stiffness, mass, X, **kwargs)
+        calls.append(X.shape[1])
+        if len(calls) == 1:
+            eta[:] = 3e-6 * np.maximum(rho, 1e-3 * rho.max())
+        return rho, eta
+
+    monkeypatch.setattr(certificate_module, "residuals", all_too_large)
+    _, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
+    assert certificate.refined == 0
+    assert certificate.restart.startswith("residual 3.0e-06 above 1e-06 (pair ")

@@ -26,6 +26,7 @@ import scipy.sparse as sp
 
 from ..progress import CancelFn, check_cancel
 from .products import BlockProduct
+from .refinement import MOST_REFINED, REFINE_ABOVE
 from .supernodal import superlu
 
 __all__ = ["Certificate", "CertificationError", "CertificationWarning", "count_below",
@@ -71,6 +72,8 @@ class Certificate:
     restart : str or None
         Why a first basis, of a shift inside the spectrum, was given up and the solve
         started again below it (None: it was not).
+    refined : int
+        Pairs refined by :func:`~.refinement.refine` before the certificate was computed again.
     """
 
     count_shift: float
@@ -83,6 +86,7 @@ class Certificate:
     max_relative_error: float = 0.0
     shift: float = float("nan")
     restart: Optional[str] = None
+    refined: int = 0
 
 
 #: Relative M⁻¹-norm residual every returned pair must reach; it bounds the relative
@@ -211,12 +215,14 @@ def gap_above(ritz: np.ndarray, k: int, converged: int) -> Optional[int]:
     return None
 
 
-def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shift, count,
-            say=lambda message: None):
-    """Explicit residuals, orthonormality and the inertia count for the Ritz pairs ``V Y[:, :j]``
-    (``stiffness``: L, sparse or a :class:`~.products.BlockProduct` of it; ``count()``: the
-    number of eigenvalues below ``count_shift``, by Sylvester's law;
-    ``say(message)``: what it is doing, for a progress report).
+def certify(stiffness, mass, vectors, k, j, tolerance, cancel, solves, basis_size, count_shift,
+            count, say=lambda message: None, refine=None):
+    """Explicit residuals, orthonormality and the inertia count for ``j`` Ritz pairs
+    (``stiffness``: L, sparse or a :class:`~.products.BlockProduct` of it; ``vectors()``: the
+    (n, j) Ritz vectors, made once the count is done; ``count()``: the number of eigenvalues
+    below ``count_shift``, by Sylvester's law; ``say(message)``: what it is doing, for a
+    progress report; ``refine(X, bad)``: optionally, refines the columns ``bad`` of X in place,
+    see :mod:`.refinement`, for the few pairs short of the residual limit).
 
     Returns ``(evals, evecs, Certificate)`` or a string saying what failed.
     """
@@ -232,10 +238,7 @@ def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shi
     # the products below take seconds at 150k vertices: in column chunks, so that a cancel
     # is honoured within about a tenth of that
     say(f"certifying: residuals of {j} eigenpairs")
-    X = np.empty((V.shape[0], j), order="F")  # see orthogonalization.subtract_product
-    for start in range(0, j, 64):
-        check_cancel(cancel)
-        np.matmul(V[:, :m], Y[:, start:min(j, start + 64)], out=X[:, start:start + 64])
+    X = vectors()
     check_cancel(cancel)
     rho, eta = residuals(stiffness, mass, X, cancel=cancel)
     check_cancel(cancel)
@@ -243,11 +246,21 @@ def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shi
     # measured against 1e-3 of the top eigenvalue they still sit far below any zero test
     floor = 1e-3 * abs(rho).max()
     relative = eta / np.maximum(np.abs(rho), floor)
+    refined = 0
+    bad = np.flatnonzero(relative > REFINE_ABOVE * RESIDUAL_LIMIT)
+    if refine is not None and not relative.max() <= RESIDUAL_LIMIT \
+            and bad.size <= max(1, MOST_REFINED * j):
+        say(f"certifying: refining {bad.size} eigenpairs (residual {relative.max():.1e})")
+        refine(X, bad)
+        rho[bad], eta[bad] = residuals(stiffness, mass, X[:, bad], cancel=cancel)
+        relative = eta / np.maximum(np.abs(rho), floor)
+        refined = int(bad.size)
     worst = float(relative.max())
     if not worst <= RESIDUAL_LIMIT:
         pair = int(np.argmax(relative))
+        after = f", {refined} pairs refined" if refined else ""
         return (f"residual {worst:.1e} above {RESIDUAL_LIMIT:.0e} (pair {pair + 1} of {j}, "
-                f"ρ = {rho[pair]:.4g})")
+                f"ρ = {rho[pair]:.4g}{after})")
     ascending = np.argsort(rho, kind="stable")
     if not (ascending == np.arange(j)).all():  # (usually they are in order: no copy of X)
         rho, X, eta = rho[ascending], X[:, ascending], eta[ascending]
@@ -269,6 +282,6 @@ def certify(stiffness, mass, V, m, Y, k, j, tolerance, cancel, solves, count_shi
     error = float(bound.max())
     if not error <= tolerance:
         return f"eigenvalue error bound {error:.1e} above {tolerance:.0e}"
-    certificate = Certificate(float(count_shift), below, j, worst, orthogonality, m, solves,
-                              error)
+    certificate = Certificate(float(count_shift), below, j, worst, orthogonality, basis_size,
+                              solves, error, refined=refined)
     return rho[:k], X[:, :k], certificate

@@ -4,10 +4,11 @@ Block shift-invert Krylov with full M-orthogonalization in level-3 BLAS, Rayleig
 projected operator, and a certificate at the end. Its parts, one module each:
 
 1. :mod:`.ordering` and :mod:`.supernodal`: one sparse factorization of ``L − σ₀M`` in a
-   nested-dissection order, applied to whole blocks of vectors. σ₀ lies inside the wanted
-   part of the spectrum, near half of λ_k (:func:`interior_shift`): the basis is a fifth
-   smaller than with σ₀ below 0 (:func:`definite_shift`, used where the indefinite
-   factorization is not accurate).
+   nested-dissection order, applied to whole blocks of vectors. From k = 200 on
+   (:func:`krylov_shifts`) σ₀ lies inside the wanted part of the spectrum, near half of λ_k
+   (:func:`interior_shift`): the basis is a fifth smaller than with σ₀ below 0
+   (:func:`definite_shift`, used for smaller k and where the indefinite factorization is not
+   accurate or its basis cannot be certified).
 2. Here: the block Krylov basis ``V`` of ``OP = (L − σ₀M)⁻¹M`` grows block by block, each new
    block M-orthonormalized against it (:mod:`.orthogonalization`). This replaces ARPACK's
    level-2 re-orthogonalization of a 2k+1-vector basis by matrix–matrix products. The
@@ -16,7 +17,8 @@ projected operator, and a certificate at the end. Its parts, one module each:
    rounding) from the Krylov relation and one product of ``L − σ₀M`` with the next block
    (:func:`ritz_residuals`), so the iteration stops where the certificate will pass.
 3. :mod:`.certificate`: explicit residuals, M-orthonormality and an inertia count prove the
-   result. Whatever cannot be certified raises :class:`CertificationError`;
+   result; the few pairs far below an interior σ₀ whose residuals the indefinite solves left
+   too large are refined first (:mod:`.refinement`). Whatever cannot be certified raises :class:`CertificationError`;
    :func:`wksviewer.core.eigen.solve_lowest` then falls back to SciPy's ``eigsh`` with a
    :class:`CertificationWarning`.
 """
@@ -38,12 +40,13 @@ from .certificate import (BACKWARD_ERROR, TOLERANCE, Certificate, CertificationE
 from .ordering import fill_reducing_order
 from .orthogonalization import Sweeps, orthonormalize
 from .products import BlockProduct
+from .refinement import refine
 from .supernodal import Factorization
 from .threads import blas_threads, cancellable
 
 log = logging.getLogger(__name__)
 
-__all__ = ["fast_lowest", "ritz_residuals", "interior_shift", "definite_shift",
+__all__ = ["fast_lowest", "ritz_residuals", "krylov_shifts", "interior_shift", "definite_shift",
            "CertificationError", "CertificationWarning", "Certificate"]
 
 
@@ -128,11 +131,11 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     # progress never goes back, even when a failed certificate asks for more
     shown = 0.03
     restart = None  # why the interior shift's basis was given up, if it was
-    # σ inside the spectrum first; where its Krylov basis cannot be certified (seen with σ at
-    # 0.45 of Weyl's λ_k on two meshes of bench_spectrum's 27, none at 0.55: explicit
-    # residuals of 2e-6 and 4e-6 where the estimates said 1e-8), again from the start with σ
-    # below the spectrum, the solver's old way
-    for interior, shift in ((True, interior_shift(mass, k)), (False, definite_shift(mass))):
+    # σ inside the spectrum first; where its Krylov basis cannot be certified even after the
+    # refinement of its lowest pairs (at 150k vertices, before the refinement: 3 of 9 meshes,
+    # the zero mode at residuals 1.6e-6 to 4e-6 where the estimates said 1e-8), again from the
+    # start with σ below the spectrum, the solver's old way
+    for interior, shift in krylov_shifts(mass, k):
         log.debug("fast_lowest: n = %d, k = %d, block %d, σ = %.6g (%s), usual basis %d",
                   n, k, b, shift, "inside the spectrum" if interior else "below the spectrum",
                   expected)
@@ -214,9 +217,30 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                             return cancellable(lambda: count_below(stiffness, mass, count_shift, rng,
                                                                    order), cancel)
 
-                        result = certify(BlockProduct(stiffness, parallel), mass, V, m, Y, k, edge,
-                                         tolerance, cancel, solves, count_shift, count,
-                                         lambda message: progress(shown, message))
+                        def vectors():  # the Ritz vectors V Y of the pairs below the gap
+                            X = np.empty((n, edge), order="F")  # see subtract_product
+                            for start in range(0, edge, 64):
+                                check_cancel(cancel)
+                                np.matmul(V[:, :m], Y[:, start:min(edge, start + 64)],
+                                          out=X[:, start:start + 64])
+                            return X
+
+                        def refine_pairs(X, bad):
+                            # with σ inside the spectrum, a failure now restarts: the basis and
+                            # its factorization go before the definite one is made
+                            nonlocal V, block, factorization, shifted
+                            V = block = factorization = shifted = None
+                            definite = (stiffness - definite_shift(mass) * sp.diags(mass)).tocsc()
+                            below = cancellable(lambda: Factorization(definite, order, parallel),
+                                                cancel)
+                            return refine(product, mass, X, bad,
+                                          lambda rhs: below.solve(rhs, cancel), cancel)
+
+                        product = BlockProduct(stiffness, parallel)
+                        result = certify(product, mass, vectors, k, edge, tolerance, cancel,
+                                         solves, m, count_shift, count,
+                                         lambda message: progress(shown, message),
+                                         refine_pairs if interior else None)
                         if isinstance(result, str):
                             if interior:
                                 raise _Restart(f"{result}, basis {m}")
@@ -230,8 +254,13 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                             certificate = dataclasses.replace(certificate, shift=shift,
                                                               restart=restart)
                             log.debug("fast_lowest: n = %d, k = %d certified with σ = %.6g: "
-                                      "basis %d, %d solves, residual %.1e", n, k, shift, m,
-                                      solves, certificate.max_relative_residual)
+                                      "basis %d, %d solves, residual %.1e, %d pairs refined",
+                                      n, k, shift, m, solves, certificate.max_relative_residual,
+                                      certificate.refined)
+                            if certificate.refined:
+                                log.info("fast_lowest: n = %d, k = %d: %d eigenpairs far below "
+                                         "σ = %.6g refined with σ below the spectrum, then "
+                                         "certified", n, k, certificate.refined, shift)
                             progress(1.0, f"{k} eigenpairs certified (basis {m}, {solves} solves)")
                             if return_certificate:
                                 return evals, evecs, certificate
@@ -284,6 +313,23 @@ class _Restart(Exception):
 #: → 432 for every share from 0.4 to 0.7. At 0.45 two 50k-vertex meshes (closed k = 300,
 #: boundary k = 100) could not be certified (see :func:`fast_lowest`'s restart), at 0.55 none.
 INTERIOR_SHARE = 0.55
+
+
+#: The least k for which σ inside the spectrum pays. At k = 100 it saves at most a block
+#: (bench_spectrum, basis 448 → 432 on most meshes) but can cost more: at 150k vertices the
+#: boundary torus needed 528 (and 2 s to refine its two lowest pairs, see :mod:`.refinement`),
+#: 9.3 → 13.9 s; from k = 300 on it saves a fifth of the basis (960 → 768, 1424 → 1232).
+INTERIOR_MIN_K = 200
+
+
+def krylov_shifts(mass: np.ndarray, k: int) -> tuple:
+    """The shifts :func:`fast_lowest` tries in turn, as ``(inside the spectrum, σ)``: σ inside
+    from :data:`INTERIOR_MIN_K` eigenpairs on (then below it if that basis cannot be
+    certified), below it otherwise."""
+    below = (False, definite_shift(mass))
+    if k < INTERIOR_MIN_K:
+        return (below,)
+    return ((True, interior_shift(mass, k)), below)
 
 
 def interior_shift(mass: np.ndarray, k: int) -> float:
