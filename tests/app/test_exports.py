@@ -220,7 +220,7 @@ def test_screenshots_at_a_chosen_resolution(picked, qtbot, tmp_path):
     image = QImage(str(path))
     assert (image.width(), image.height()) == (2 * window.width(), 2 * window.height())
     # the lines from the pick to its matches cross the gap between the meshes, where the
-    # background is grey (#26292e to #3b4048), at twice their width
+    # background is grey (#303439), at twice their width
     (start, end), = window.scene.best_line.end_points()
     origin = window.viewports.mapTo(window, window.viewports.rect().topLeft())
     height = window.scene.plotter.ren_win.GetSize()[1]

@@ -185,3 +185,20 @@ def test_a_rotation_on_b_keeps_all_of_a_inside_the_clipping_range(make_window, q
         front = depth[depth > 0]
         assert front.size == big.n_vertices  # the camera is outside A
         assert near <= front.min() and front.max() <= far, (near, far, front.min(), front.max())
+
+
+def test_the_views_draw_with_one_headlight_on_a_flat_background(window, qtbot):
+    """What a frame costs llvmpipe per pixel: one light (not pyvista's five-light kit), no
+    gradient behind; an ambient share keeps the rims that face away from it colored."""
+    from wksviewer.app.scene.viewer import AMBIENT
+
+    quiet(qtbot, window)
+    views = {"main": window.scene, "fields": dock(window, "teaching-fields").view.pair}
+    for name, view in views.items():
+        for slot, renderer in enumerate(view.renderers):
+            lights = renderer.GetLights()
+            assert lights.GetNumberOfItems() == 1, (name, slot)
+            assert lights.GetItemAsObject(0).LightTypeIsHeadlight(), (name, slot)
+            assert not renderer.GetGradientBackground(), (name, slot)
+            actor = view.surface_actors[slot]
+            assert actor is not None and actor.GetProperty().GetAmbient() == AMBIENT

@@ -22,9 +22,17 @@ from qtpy.QtCore import QTimer
 from .lines import CrossLines, world_to_display
 
 __all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
-           "world_to_display", "distance_range", "SURFACE_COLOR"]
+           "world_to_display", "distance_range", "SURFACE_COLOR", "BACKGROUND", "AMBIENT"]
 
 SURFACE_COLOR = "#d8d8d8"
+#: The viewports' background: one flat color (a gradient costs Mesa's llvmpipe a quarter of
+#: a frame: 2×8.3k demo, 44 → 31 ms with the light below).
+BACKGROUND = "#303439"
+#: A surface's light: its own color times this everywhere, the rest from one headlight (one
+#: light: pyvista's five-light kit made every pixel five lights' work, 31 → 19 ms a frame);
+#: the ambient share keeps the colors of the rims, which face away from the headlight,
+#: readable.
+AMBIENT = 0.2
 PICK_COLOR = "#ff2bd6"
 BEST_COLOR = "#ffffff"
 TRUE_COLOR = "#00e05a"
@@ -171,7 +179,9 @@ class PairView:
         self._bounds = [None, None]  # of each mesh, computed once
         self.linked = True
         for renderer in self.renderers:
-            renderer.set_background("#26292e", top="#3b4048")
+            renderer.set_background(BACKGROUND)
+            renderer.remove_all_lights()
+            renderer.add_light(pv.Light(light_type="headlight"))
         # VTK's own one-letter keys (w: wireframe, e/q: exit, …) and pyvista's would fight the
         # window's shortcuts; the window offers what matters through its menus
         plotter.iren.interactor.RemoveObservers("CharEvent")
@@ -209,6 +219,9 @@ class PairView:
         # render=False: pyvista would render the whole window for each actor it adds
         actor = self.plotter.add_mesh(surface, name=name, reset_camera=False,
                                       show_scalar_bar=False, render=False, **add_mesh)
+        prop = actor.GetProperty()
+        prop.SetAmbient(AMBIENT)
+        prop.SetDiffuse(1.0 - AMBIENT)
         self.surfaces[slot], self.surface_actors[slot] = surface, actor
         return actor
 
