@@ -546,3 +546,17 @@ def test_too_many_pairs_short_of_the_limit_are_not_refined(sphere_problem, monke
     _, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
     assert certificate.refined == 0
     assert certificate.restart.startswith("residual 3.0e-06 above 1e-06 (pair ")
+
+
+def test_the_iteration_stops_where_the_certificate_would_pass():
+    """A pair apart from its neighbours needs only its residual below the limit (Kato–Temple
+    makes its eigenvalue error η²/g); one inside a cluster needs η itself below the
+    tolerance; zero modes are measured on 1e-3 of the largest Ritz value."""
+    ritz = np.array([0.0, 10.0, 20.0, 20.0 + 1e-9, 30.0])
+    residual = np.array([1e-6, 5e-7, 5e-7, 5e-10, 3e-6])  # absolute
+    good = fast_module.would_certify(ritz, residual, 1e-7, 1e-9)
+    # zero mode: 1e-6 / (1e-3 · 30) = 3e-5 relative: no; λ = 10: 5e-8 relative, error
+    # 2.5e-14: yes; λ = 20 in a cluster: error 5e-7, no; its twin, 5e-10 / 20: yes;
+    # λ = 30: 1e-7 relative: yes (at the limit), error 9e-13
+    assert good.tolist() == [False, True, False, True, True]
+    assert not fast_module.would_certify(ritz, residual * 1.01, 1e-7, 1e-9)[4]

@@ -35,8 +35,9 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
-from .certificate import (BACKWARD_ERROR, TOLERANCE, Certificate, CertificationError,
-                          CertificationWarning, certify, count_below, gap_above)
+from .certificate import (BACKWARD_ERROR, RESIDUAL_LIMIT, TOLERANCE, Certificate,
+                          CertificationError, CertificationWarning, certify, count_below,
+                          gap_above)
 from .ordering import fill_reducing_order
 from .orthogonalization import Sweeps, orthonormalize
 from .products import BlockProduct
@@ -200,8 +201,11 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                     theta, Y = theta[lowest], Y[:, lowest]
                     ritz = shift + 1.0 / theta
                     residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
-                    residual /= np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())  # (zero modes)
-                    good = residual <= estimate_tolerance
+                    # a tenth of the certificate's limits (estimates are exact but for
+                    # rounding), a hundredth more after each failure
+                    strictness = ESTIMATE_MARGIN * estimate_tolerance / tolerance
+                    good = would_certify(ritz, residual, strictness * RESIDUAL_LIMIT,
+                                         strictness * tolerance)
                     converged = int(np.argmin(good)) if not good.all() else nw
                     # (with σ inside the spectrum the pairs near it converge first, not the lowest)
                     done = min(int(good.sum()), k)
@@ -274,6 +278,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                         remaining = (k + 1 - converged) * (m - previous[0]) / (converged - previous[1])
                     previous = (m, converged)
                     step = int(np.clip(0.9 * remaining, b, max(b, m // 2)))
+                    step = max(b, step // b * b)  # (the basis grows by b: the check before it)
                     next_check = m + step if edge is None else m + b
 
                 if full:
@@ -343,6 +348,29 @@ def definite_shift(mass: np.ndarray) -> float:
     closer to 0 it would blow the zero modes up by 1/|σ| in every block and leave their
     rounding errors in all the others."""
     return -2.0 * math.pi / float(mass.sum())
+
+
+#: The share of the certificate's limits the residual estimates must reach before it is tried.
+ESTIMATE_MARGIN = 0.1
+
+
+def would_certify(ritz: np.ndarray, residual: np.ndarray, residual_limit: float,
+                  tolerance: float) -> np.ndarray:
+    """Which Ritz pairs (ascending ``ritz``, absolute residual estimates ``residual``) would
+    pass the certificate's two tests: relative residual η/ρ at most ``residual_limit``, and the
+    eigenvalue error bound, ``min(η, η²/g)`` with g the gap to the neighbouring Ritz values
+    less η (Kato–Temple, as :func:`.certificate.error_bounds`), at most ``tolerance``·ρ. Zero
+    modes are measured on 1e-3 of the largest, as in the certificate."""
+    scale = np.maximum(np.abs(ritz), 1e-3 * np.abs(ritz).max())
+    gaps = np.full(ritz.size, np.inf)
+    if ritz.size > 1:
+        step = np.diff(ritz)
+        gaps[:-1] = step
+        gaps[1:] = np.minimum(gaps[1:], step)
+    gaps = gaps - residual
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(gaps > residual, np.minimum(residual, residual ** 2 / gaps), residual)
+    return (residual <= residual_limit * scale) & (bound <= tolerance * scale)
 
 
 def ritz_residuals(shifted, mass: np.ndarray, Q: np.ndarray, R: np.ndarray,
