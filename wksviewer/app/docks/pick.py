@@ -7,14 +7,16 @@ from __future__ import annotations
 import html
 import re
 
+from typing import Optional
+
 from qtpy.QtCore import Qt
-from qtpy.QtWidgets import (QApplication, QComboBox, QHBoxLayout, QLabel, QPushButton,
-                            QScrollArea, QSpinBox, QVBoxLayout, QWidget)
+from qtpy.QtWidgets import (QApplication, QComboBox, QHBoxLayout, QLabel, QLineEdit,
+                            QPushButton, QScrollArea, QVBoxLayout, QWidget)
 
 from ..session import SLOT_NAMES
 from ._base import Dock
 
-__all__ = ["PickDock", "pick_text", "plain_text"]
+__all__ = ["PickDock", "VertexEdit", "pick_text", "plain_text"]
 
 
 def pick_text(session) -> str:
@@ -38,9 +40,9 @@ def pick_text(session) -> str:
             lines.append(f"<b>Best match</b>: {other}, vertex {info['best']} "
                          f"(distance {info['best_distance']:.4g})")
             k = s.matches.indices.size
-            lines.append(f"{k} match line{'s' if k != 1 else ''}: blue = best "
-                         f"({s.matches.distances[0]:.3g}) … red = k-th "
-                         f"({s.matches.distances[-1]:.3g}); white = best match")
+            lines.append(f"{k} match line{'s' if k != 1 else ''}, {s.parameters.colormap}'s "
+                         f"low end = best ({s.matches.distances[0]:.3g}) … high end = "
+                         f"{_ordinal(k)} ({s.matches.distances[-1]:.3g}); white = best match")
         if info["true"] is not None:
             how = ("file" if s.correspondence_path else "ground truth"
                    if s.correspondence is not None else "vertex order")
@@ -70,10 +72,49 @@ def pick_text(session) -> str:
     return "<br>".join(lines)
 
 
+def _ordinal(n: int) -> str:
+    tail = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{tail}"
+
+
 def plain_text(rich: str) -> str:
     """``rich`` (what :func:`pick_text` gives) as plain text, one line per ``<br>``."""
     lines = re.split(r"<br\s*/?>", rich)
     return "\n".join(html.unescape(re.sub(r"<[^>]+>", "", line)) for line in lines).strip() + "\n"
+
+
+class VertexEdit(QLineEdit):
+    """A vertex index as typed: any text stays as it is (a spin box would turn 99999999 into
+    999 and -5 into 5 as it refuses the keys, and pick another vertex than the one typed), so
+    that Go can say what is wrong with it. Up and Down step by one within 0 … maximum."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self._maximum = 0
+        self.setText("0")
+
+    def maximum(self) -> int:
+        return self._maximum
+
+    def setMaximum(self, maximum: int) -> None:  # noqa: N802 - Qt's spelling
+        self._maximum = max(int(maximum), 0)
+
+    def value(self) -> Optional[int]:
+        """The index typed (spaces, commas and underscores between digits allowed), or None
+        for text that is no whole number."""
+        text = re.sub(r"(?<=\d)[,_ ](?=\d)", "", self.text().strip())
+        return int(text) if re.fullmatch(r"[+-]?\d+", text) else None
+
+    def setValue(self, value: int) -> None:  # noqa: N802
+        self.setText(str(int(value)))
+
+    def keyPressEvent(self, event):  # noqa: N802
+        step = {Qt.Key_Up: 1, Qt.Key_Down: -1}.get(event.key())
+        if step is None:
+            super().keyPressEvent(event)
+            return
+        value = self.value()
+        self.setValue(min(max((0 if value is None else value) + step, 0), self._maximum))
 
 
 class PickDock(Dock):
@@ -96,10 +137,9 @@ class PickDock(Dock):
         self.slot_box.addItems(list(SLOT_NAMES))
         self.slot_box.setToolTip("The mesh whose vertex to pick")
         row.addWidget(self.slot_box)
-        self.vertex_box = QSpinBox(body)
+        self.vertex_box = VertexEdit(body)
         self.vertex_box.setToolTip("The vertex's index (0-based, as in the files and the "
-                                   "text below); Enter picks it")
-        self.vertex_box.setKeyboardTracking(False)
+                                   "text below); Enter picks it, Up/Down step by one")
         row.addWidget(self.vertex_box, 1)
         self.go_button = QPushButton("Go", body)
         self.go_button.setToolTip("Pick this vertex, as a click on it would")
@@ -109,7 +149,7 @@ class PickDock(Dock):
         row.addWidget(self.copy_button)
         layout.addLayout(row)
         self.go_button.clicked.connect(self.go_to_vertex)
-        self.vertex_box.lineEdit().returnPressed.connect(self.go_to_vertex)
+        self.vertex_box.returnPressed.connect(self.go_to_vertex)
         self.copy_button.clicked.connect(self.copy_text)
         self.slot_box.currentIndexChanged.connect(lambda _: self._update_range())
 
@@ -141,7 +181,7 @@ class PickDock(Dock):
         """The index box spans the chosen mesh's vertices (and is off without a mesh)."""
         mesh = self.session.slots[self.slot_box.currentIndex()].mesh
         n = 0 if mesh is None else mesh.n_vertices
-        self.vertex_box.setRange(0, max(n - 1, 0))
+        self.vertex_box.setMaximum(n - 1)
         for widget in (self.vertex_box, self.go_button):
             widget.setEnabled(n > 0)
 
@@ -160,8 +200,18 @@ class PickDock(Dock):
     def go_to_vertex(self) -> bool:
         """Pick the vertex the row names; the reason when it cannot be picked goes to the
         status bar (as for a click). True if it was picked."""
-        self.vertex_box.interpretText()
         slot, vertex = self.slot_box.currentIndex(), self.vertex_box.value()
+        name, mesh = SLOT_NAMES[slot], self.session.slots[slot].mesh
+        reason = None
+        if mesh is not None and (vertex is None or not 0 <= vertex < mesh.n_vertices):
+            n = mesh.n_vertices
+            typed = self.vertex_box.text().strip()
+            reason = (f"{name} has {n:,} vertices, numbered 0 … {n - 1:,}: "
+                      + ("no vertex index is a negative number" if vertex is not None
+                         and vertex < 0 else f"there is no vertex {vertex:,}"
+                         if vertex is not None else f"{typed!r} is not a vertex index"))
+            self.host.show_message(f"cannot pick {name} vertex {typed}: {reason}", 8000)
+            return False
         reason = self.session.not_ready_reason(slot)
         if reason is not None:
             self.host.show_message(f"cannot pick {SLOT_NAMES[slot]} vertex {vertex}: {reason}",
