@@ -53,8 +53,8 @@ HELP_SECTIONS = (
      "Makes B from A with one of the SHREC 2010 transformations (noise, holes, topology, "
      "sampling, scale, …) at strength 1–5, with its ground truth: the pick's true "
      "correspondent and rank, and the hit rate within the best 1 %, show how well the "
-     "descriptor survives. ◀ / ▶ step the strength; Make B from A makes it; Compare 1–5 "
-     "makes all five and tabulates them."),
+     "descriptor survives. The strength box's arrows step the strength; Make B from A "
+     "makes it; Compare 1–5 makes all five and tabulates them."),
     ("Data set",
      "The meshes of a folder or of a `wksviewer batch` output: vertices, whether the "
      "spectrum for the current N is cached, the batch's status. Open a pair, or one mesh as A "

@@ -129,7 +129,7 @@ def test_make_b_keeps_the_ground_truth_and_reports_rank_and_hit_rate(qtbot, make
                             session.band_columns)
     assert abs(rate.rate - np.mean(ranks < top)) <= 2 / 300  # float32 near-ties may flip
     assert f"{100 * rate.rate:.1f} %" in dock.rate_label.text()
-    assert dock.table.rowCount() == 1 and dock.table.item(0, 4).text() == f"{100 * rate.rate:.1f} %"
+    assert dock.table.rowCount() == 1 and dock.table.item(0, 0).text() == f"{100 * rate.rate:.1f} %"
 
     # the picture: the pair with the lines to the best matches
     session.set_pick(0, vertex)
@@ -156,11 +156,14 @@ def test_compare_and_step_through_strengths(qtbot, make_window, tube_file):
     # stronger: more one-ring holes, so fewer vertices left on B
     assert np.all(np.diff([h.n_vertices for h in dock.history]) < 0)
     assert dock.table.rowCount() == 5
-    assert [dock.table.item(row, 1).text() for row in range(5)] == ["1", "2", "3", "4", "5"]
-    # ◀ steps to strength 4 (and starts nothing); Make makes it again: B is that mesh, and the
-    # table keeps one row per strength
-    qtbot.mouseClick(dock.weaker_button, Qt.LeftButton)
+    assert [dock.table.item(row, 2).text() for row in range(5)] == ["1", "2", "3", "4", "5"]
+    assert all(dock.table.item(row, 0).text().endswith(" %") for row in range(5))
+    # a step down to strength 4 starts nothing, and the dock says B is not the one chosen;
+    # Make makes it again: B is that mesh, and the table keeps one row per strength
+    qtbot.keyClick(dock.strength_box, Qt.Key_Down)
     assert dock.strength_box.value() == 4 and not window.jobs
+    assert ("Chosen now: micro-holes, strength 4, seed 0: Make B from A to make it."
+            in dock.summary_label.text())
     qtbot.mouseClick(dock.make_button, Qt.LeftButton)
     qtbot.waitUntil(lambda: dock.lab.result.strength == 4 and window.session.slots[1].ready
                     and not window.jobs, timeout=60000)
@@ -212,7 +215,7 @@ def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_wi
     assert session.slots[1].mesh.n_vertices == expected.mesh.n_vertices
     assert np.array_equal(dock.lab.result.ground_truth, expected.ground_truth)
     assert "a perturbed copy" in dock.summary_label.text()
-    assert dock.table.item(0, 0).text() == "from file"
+    assert dock.table.item(0, 1).text() == "from file"
     session.set_pick(1, 3)
     assert f"A, vertex {expected.ground_truth[3]}, rank" in dock.pick_label.text()
 
@@ -233,17 +236,16 @@ def test_open_b_written_by_the_command_line_with_its_ground_truth(qtbot, make_wi
 
 
 def test_quick_steps_move_the_strength_and_make_nothing(qtbot, make_window, tube_file):
-    """Two quick ▶ clicks used to make strength 4 and 5 and throw 4 away (issue 16, 6): now
+    """Two quick steps used to make strength 4 and 5 and throw 4 away (issue 16, 6): now
     they step the value, and Make B from A makes the one chosen."""
     window, dock = _open(qtbot, make_window, tube_file)
     dock.kind_box.setCurrentIndex(dock.kind_box.findData("noise"))
     dock.strength_box.setValue(3)
-    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)
-    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)
-    qtbot.mouseClick(dock.stronger_button, Qt.LeftButton)  # 5 is the strongest
+    for _ in range(3):
+        qtbot.keyClick(dock.strength_box, Qt.Key_Up)  # 5 is the strongest
     assert dock.strength_box.value() == 5
     assert not window.jobs and window.session.slots[1].mesh is None
-    qtbot.mouseClick(dock.weaker_button, Qt.LeftButton)
+    qtbot.keyClick(dock.strength_box, Qt.Key_Down)
     assert dock.strength_box.value() == 4 and not window.jobs
     qtbot.mouseClick(dock.make_button, Qt.LeftButton)
     qtbot.waitUntil(lambda: len(dock.history) == 1 and not window.jobs, timeout=60000)

@@ -5,8 +5,9 @@ The dock runs :func:`wksviewer.core.perturb.perturb` on A in the background (pro
 Cancel in the status bar), puts the result into slot B, and keeps its ground-truth map. With
 the map it shows, for the current pick, the true correspondent on the other mesh and its rank,
 and for the whole pair the hit rate within the best 1 % over random reference vertices
-(:func:`wksviewer.core.evaluation.match_ranks`, on the session's descriptors and band). ◀ and ▶
-step the strength, *Make B from A* makes it; *Compare 1–5* makes all five in turn; every
+(:func:`wksviewer.core.evaluation.match_ranks`, on the session's descriptors and band). The
+strength box's arrows step the strength (the dock says when B is not the one chosen), *Make B
+from A* makes it; *Compare 1–5* makes all five in turn; every
 measured hit rate is kept in the table, so the strengths can be compared side by side.
 
 :class:`PerturbLab` is the bookkeeping (which slot holds the source, which the perturbed copy,
@@ -24,7 +25,7 @@ from qtpy.QtCore import Qt, QTimer
 from qtpy.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                             QHeaderView, QLabel, QPushButton, QScrollArea, QSpinBox,
                             QTableWidget,
-                            QTableWidgetItem, QToolButton, QVBoxLayout, QWidget)
+                            QTableWidgetItem, QVBoxLayout, QWidget)
 
 from ...core.correspondence import Correspondence, ground_truth_path
 from ...core.perturb import PERTURBATIONS, STRENGTHS, Perturbation
@@ -199,21 +200,14 @@ class PerturbDock(Dock):
                                  "open another pose of the same shape as B.")
         form.addRow("Kind", self.kind_box)
 
-        strength_row = QHBoxLayout()
-        self.weaker_button = QToolButton(body)
-        self.weaker_button.setText("◀")
-        self.weaker_button.setToolTip("One strength weaker (then Make B from A)")
+        # its arrows step the value only: Make B from A makes it, so quick steps never start
+        # (and throw away) a B for every strength passed; the dock says when B is not the one
+        # chosen
         self.strength_box = QSpinBox(body)
         self.strength_box.setRange(STRENGTHS[0], STRENGTHS[-1])
         self.strength_box.setValue(3)
-        self.strength_box.setToolTip("1 (mildest) to 5 (strongest)")
-        self.stronger_button = QToolButton(body)
-        self.stronger_button.setText("▶")
-        self.stronger_button.setToolTip("One strength stronger (then Make B from A)")
-        strength_row.addWidget(self.weaker_button)
-        strength_row.addWidget(self.strength_box, 1)
-        strength_row.addWidget(self.stronger_button)
-        form.addRow("Strength", strength_row)
+        self.strength_box.setToolTip("1 (mildest) to 5 (strongest); Make B from A makes it")
+        form.addRow("Strength", self.strength_box)
 
         self.seed_box = QSpinBox(body)
         self.seed_box.setRange(0, 2 ** 31 - 1)
@@ -248,11 +242,20 @@ class PerturbDock(Dock):
             label.setTextInteractionFlags(Qt.TextSelectableByMouse)
             layout.addWidget(label)
 
+        # the hit rate first (the number the table is for: never the column cut off at the
+        # dock's edge), short headers, the descriptor (with its band, the widest) stretched last
         self.table = QTableWidget(0, 5, body)
-        self.table.setHorizontalHeaderLabels(["kind", "strength", "B vertices", "descriptor",
-                                              f"hit rate {HIT_PERCENT:g} %"])
+        self.table.setHorizontalHeaderLabels([f"hit {HIT_PERCENT:g} %", "kind", "str.", "B verts",
+                                              "descriptor"])
+        header_tips = [f"Share of random vertices of A whose true correspondent is among the "
+                       f"best {HIT_PERCENT:g} % of B", "Perturbation kind", "Strength (1–5)",
+                       "Vertices of B", "Descriptor and band"]
+        for column, tip in enumerate(header_tips):
+            self.table.horizontalHeaderItem(column).setToolTip(tip)
         self.table.verticalHeader().setVisible(False)
-        self.table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeToContents)
+        header = self.table.horizontalHeader()
+        header.setSectionResizeMode(QHeaderView.ResizeToContents)
+        header.setStretchLastSection(True)
         self.table.setEditTriggers(QTableWidget.NoEditTriggers)
         self.table.setMinimumHeight(90)
         layout.addWidget(self.table, 1)
@@ -269,8 +272,9 @@ class PerturbDock(Dock):
         self.make_button.clicked.connect(lambda: self.make())
         self.open_button.clicked.connect(self.open_dialog)
         self.compare_button.clicked.connect(self.compare_all)
-        self.weaker_button.clicked.connect(lambda: self.step(-1))
-        self.stronger_button.clicked.connect(lambda: self.step(+1))
+        self.kind_box.currentIndexChanged.connect(lambda _: self._refresh())
+        self.strength_box.valueChanged.connect(lambda _: self._refresh())
+        self.seed_box.valueChanged.connect(lambda _: self._refresh())
         s = self.session
         s.mesh_changed.connect(lambda slot: self._refresh())
         s.perturbation_changed.connect(self._on_perturbation)
@@ -307,11 +311,6 @@ class PerturbDock(Dock):
             job.failed.connect(self._on_failed)
             job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
         return job
-
-    def step(self, direction: int) -> None:
-        """One strength weaker (−1) or stronger (+1). Only the value moves: *Make B from A*
-        makes it, so quick clicks never start (and throw away) a B for every strength passed."""
-        self.strength_box.stepBy(direction)
 
     def open_dialog(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, "Open B (a perturbed copy of A)", "",
@@ -432,11 +431,11 @@ class PerturbDock(Dock):
         self.table.setRowCount(len(self.history))
         for row, h in enumerate(self.history):
             band = "" if h.band is None else f" [{h.band[0]:.1f}, {h.band[1]:.1f}]"
-            cells = [_title(h.kind), str(h.strength) if h.strength else "—", f"{h.n_vertices:,}",
-                     h.descriptor.upper() + band, f"{100 * h.rate:.1f} %"]
+            cells = [f"{100 * h.rate:.1f} %", _title(h.kind), str(h.strength) if h.strength
+                     else "—", f"{h.n_vertices:,}", h.descriptor.upper() + band]
             for column, text in enumerate(cells):
                 item = QTableWidgetItem(text)
-                if column in (1, 2, 4):
+                if column in (0, 2, 3):
                     item.setTextAlignment(Qt.AlignRight | Qt.AlignVCenter)
                 self.table.setItem(row, column, item)
 
@@ -444,8 +443,7 @@ class PerturbDock(Dock):
 
     def _refresh(self) -> None:
         has_a = self.session.slots[0].mesh is not None
-        for widget in (self.make_button, self.compare_button, self.weaker_button,
-                       self.stronger_button, self.open_button):
+        for widget in (self.make_button, self.compare_button, self.open_button):
             widget.setEnabled(has_a)
         slots = self.lab.slots()
         if self.lab.result is None:
@@ -460,10 +458,14 @@ class PerturbDock(Dock):
             r = self.lab.result
             what = (f"{r.mesh.name}, a perturbed copy" if r.kind == FROM_FILE else
                     f"{PERTURBATIONS[r.kind].title}, strength {r.strength}, seed {r.seed}")
-            self.summary_label.setText(
-                f"{SLOT_NAMES[slots[1]]} = {what} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
-                f"{int((r.ground_truth >= 0).sum()):,} of {r.mesh.n_vertices:,} vertices "
-                "know their source.")
+            text = (f"{SLOT_NAMES[slots[1]]} = {what} of {SLOT_NAMES[slots[0]]}: {r.summary}. "
+                    f"{int((r.ground_truth >= 0).sum()):,} of {r.mesh.n_vertices:,} vertices "
+                    "know their source.")
+            chosen = (self.kind, self.strength_box.value(), self.seed_box.value())
+            if r.kind != FROM_FILE and (r.kind, r.strength, r.seed) != chosen:
+                text += (f"\nChosen now: {PERTURBATIONS[chosen[0]].title}, strength "
+                         f"{chosen[1]}, seed {chosen[2]}: Make B from A to make it.")
+            self.summary_label.setText(text)
         self._refresh_pick()
 
     def _refresh_pick(self) -> None:
