@@ -186,3 +186,74 @@ def test_corrupted_files_give_a_mesh_or_a_one_line_mesh_error(tmp_path, mesh, su
     else:  # whatever it read is a valid mesh: finite coordinates, indices in range
         assert np.isfinite(back.vertices).all()
         assert back.faces.min() >= 0 and back.faces.max() < back.n_vertices
+
+
+# ---------------------------------------------------------------- the plain binary PLY reader
+
+def _plain_ply(mesh, order="<", extra_vertex=(), count="u1", index="i4"):
+    """A binary PLY with x y z floats (and ``extra_vertex`` (name, numpy type) properties
+    after them), then one list of triangles."""
+    kinds = {"f4": "float", "f8": "double", "u1": "uchar", "i4": "int", "u4": "uint",
+             "i2": "short"}
+    fmt = {"<": "binary_little_endian", ">": "binary_big_endian"}[order]
+    head = (f"ply\nformat {fmt} 1.0\ncomment a test\nelement vertex {mesh.n_vertices}\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            + "".join(f"property {kinds[t]} {name}\n" for name, t in extra_vertex)
+            + f"element face {mesh.n_faces}\nproperty list {kinds[count]} {kinds[index]} "
+            "vertex_indices\nend_header\n")
+    vertex = np.zeros(mesh.n_vertices, [(a, order + "f4") for a in "xyz"]
+                      + [(name, order + t) for name, t in extra_vertex])
+    for axis, column in zip("xyz", mesh.vertices.T):
+        vertex[axis] = column
+    for name, _ in extra_vertex:
+        vertex[name] = 1
+    face = np.zeros(mesh.n_faces, [("n", order + count), ("v", order + index, (3,))])
+    face["n"], face["v"] = 3, mesh.faces
+    return head.encode() + vertex.tobytes() + face.tobytes()
+
+
+@pytest.mark.parametrize("layout", [
+    {}, {"order": ">"}, {"extra_vertex": (("red", "u1"), ("distance", "f8"))},
+    {"count": "i4", "index": "u4"}])
+def test_a_plain_binary_ply_is_read_without_trimesh_to_the_arrays_trimesh_reads(
+        tmp_path, small, layout):
+    path = tmp_path / "plain.ply"
+    path.write_bytes(_plain_ply(small, **layout))
+    mesh = load_mesh(path)
+    with_trimesh = trimesh.load(str(path), process=False)
+    assert np.array_equal(mesh.vertices, np.asarray(with_trimesh.vertices, np.float64))
+    assert np.array_equal(mesh.faces, np.asarray(with_trimesh.faces))
+    assert mesh.vertices.dtype == np.float64 and mesh.faces.dtype == np.int64
+
+
+def test_the_files_write_mesh_writes_and_the_demo_take_the_plain_reader(tmp_path, small):
+    from wksviewer.core.demo import demo_files
+    from wksviewer.core.meshio import _read_plain_ply
+
+    path = write_mesh(tmp_path / "written.ply", small, vertex_values={"v": small.vertices[:, 0]},
+                      vertex_colors=np.zeros((small.n_vertices, 3), np.uint8))
+    for file in (path, *demo_files()):
+        vertices, faces = _read_plain_ply(file)
+        reference = trimesh.load(str(file), process=False)
+        assert np.array_equal(vertices, reference.vertices)
+        assert np.array_equal(faces, reference.faces)
+
+
+def test_a_ply_the_plain_reader_does_not_take_goes_to_trimesh(tmp_path, small):
+    from wksviewer.core.meshio import _read_plain_ply
+
+    data = bytearray(_plain_ply(small))
+    quads = tmp_path / "quad.ply"  # the last face a quad: trimesh's business (it splits it)
+    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+            "property float y\nproperty float z\nelement face 1\n"
+            "property list uchar int vertex_indices\nend_header\n").encode()
+    quads.write_bytes(head + np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+                                      "<f4").tobytes() + bytes([4]) + np.arange(4, dtype="<i4").tobytes())
+    assert _read_plain_ply(quads) is None
+    assert load_mesh(quads).n_faces == 2
+    trailing = tmp_path / "trailing.ply"
+    trailing.write_bytes(bytes(data) + b"\0" * 4)
+    assert _read_plain_ply(trailing) is None
+    edges = tmp_path / "edges.ply"  # a third element
+    edges.write_bytes(bytes(data).replace(b"end_header", b"element edge 0\nproperty int v\nend_header"))
+    assert _read_plain_ply(edges) is None

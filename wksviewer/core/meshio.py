@@ -73,6 +73,9 @@ def load_mesh(path, name: str | None = None) -> Mesh:
             return mesh_from_arrays(vertices, faces, name=name, source=label)
         if suffix == ".ply":
             _check_ply(path, label, info.st_size)
+            arrays = _read_plain_ply(path)
+            if arrays is not None:
+                return mesh_from_arrays(*arrays, name=name, source=label)
     except OSError as exc:
         raise MeshError(f"{label}: cannot be read ({exc.strerror or exc})") from None
     return _load_with_trimesh(path, label, name, suffix)
@@ -283,6 +286,69 @@ def _check_ply(path: Path, label: str, size: int) -> None:
     if size < needed:
         raise MeshError(f"{label}: the header declares {described}, which need at least "
                         f"{needed:,} bytes, but the file has {size:,} (truncated?)")
+
+
+#: numpy's names of the PLY scalar types.
+_PLY_DTYPES = {"char": "i1", "uchar": "u1", "int8": "i1", "uint8": "u1", "short": "i2",
+               "ushort": "u2", "int16": "i2", "uint16": "u2", "int": "i4", "uint": "u4",
+               "int32": "i4", "uint32": "u4", "float": "f4", "float32": "f4", "double": "f8",
+               "float64": "f8"}
+
+
+def _read_plain_ply(path: Path):
+    """(vertices (n, 3) float64, faces (m, 3) int64) of a binary PLY file laid out as
+    :func:`write_mesh` (and most programs) write one — a vertex element of scalar properties
+    with x, y, z, then a face element of one list of triangles and nothing else — read with
+    numpy alone; None for any other layout (trimesh reads that). For the viewer's start: the
+    demo's files are read in milliseconds instead of after trimesh's import (0.4 s)."""
+    with open(path, "rb") as handle:
+        head = handle.read(65536)
+        end = head.find(b"end_header")
+        if end < 0 or b"\n" not in head[end:]:
+            return None
+        body = head.index(b"\n", end) + 1
+        elements, fmt = [], None
+        for line in head[:end].decode("ascii", "replace").splitlines()[1:]:
+            words = line.split()
+            if not words or words[0] in ("comment", "obj_info"):
+                continue
+            if words[0] == "format":
+                fmt = words[1]
+            elif words[0] == "element" and len(words) == 3:
+                elements.append((words[1], int(words[2]), []))
+            elif words[0] == "property" and elements:
+                elements[-1][2].append(words[1:])
+            else:
+                return None
+        order = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
+        if order is None or [e[0] for e in elements] != ["vertex", "face"]:
+            return None
+        (_, n_vertices, vertex_props), (_, n_faces, face_props) = elements
+        if (any(len(p) != 2 or p[0] not in _PLY_DTYPES for p in vertex_props)
+                or len(face_props) != 1 or len(face_props[0]) != 4
+                or face_props[0][0] != "list" or face_props[0][1] not in _PLY_DTYPES
+                or face_props[0][2] not in _PLY_DTYPES):
+            return None
+        vertex_type = np.dtype([(name, order + _PLY_DTYPES[kind]) for kind, name in vertex_props])
+        if not {"x", "y", "z"} <= set(vertex_type.names) or len(set(vertex_type.names)) < len(
+                vertex_type.names):
+            return None
+        count_type = np.dtype(order + _PLY_DTYPES[face_props[0][1]])
+        index_type = np.dtype(order + _PLY_DTYPES[face_props[0][2]])
+        if index_type.kind not in "iu":
+            return None
+        face_type = np.dtype([("count", count_type), ("corners", index_type, (3,))])
+        handle.seek(body)
+        data = handle.read(vertex_type.itemsize * n_vertices + face_type.itemsize * n_faces + 1)
+    if len(data) != vertex_type.itemsize * n_vertices + face_type.itemsize * n_faces:
+        return None  # not all triangles (or more after them): trimesh's business
+    split = vertex_type.itemsize * n_vertices
+    records = np.frombuffer(data, vertex_type, n_vertices)
+    faces = np.frombuffer(data, face_type, n_faces, offset=split)
+    if n_faces and not np.all(faces["count"] == 3):
+        return None
+    vertices = np.stack([records[axis].astype(np.float64) for axis in "xyz"], axis=1)
+    return vertices, faces["corners"].astype(np.int64)
 
 
 def _scene_geometry(scene, label: str):
