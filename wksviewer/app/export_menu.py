@@ -13,12 +13,11 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-import vtk
 from qtpy.QtCore import QBuffer, QByteArray, QIODevice, QPoint, QPointF
 from qtpy.QtGui import QColor, QImage, QPainter, QPen, QPixmap
 from qtpy.QtWidgets import QFileDialog, QInputDialog, QMenu
-from vtk.util.numpy_support import vtk_to_numpy
 
+from ._vtk import vtk, vtk_to_numpy
 from ..core.files import OutputError, atomic_write, check_output
 from .exports import (EXPORTS, ExportUnavailable, check_export_path, export_table,
                       session_inputs, unavailable_reason, write_colored_ply, write_table)

@@ -14,7 +14,8 @@ from typing import Optional
 
 import numpy as np
 import pyvista as pv
-import vtk
+
+from .._vtk import vtk
 
 __all__ = ["CrossLines", "world_to_display", "match_colors", "GOOD_ERROR", "FAIR_ERROR"]
 

@@ -15,10 +15,10 @@ from typing import Callable, Optional
 
 import numpy as np
 import pyvista as pv
-import vtk
 from pyvistaqt import QtInteractor
 from qtpy.QtCore import QTimer
 
+from .._vtk import vtk
 from .lines import CrossLines, world_to_display
 
 __all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
