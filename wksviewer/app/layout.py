@@ -60,12 +60,16 @@ class DockLayout:
         self.docks.append(dock)
 
     def start(self) -> None:
-        """Once the window is laid out: the default arrangement (kept for Restore), then the
-        layout of the last run, if there is one for these docks."""
+        """The docks' tabs now, before the window is first shown (a dock behind a tab is
+        then never drawn or laid out at a size it does not keep: at start that cost about a
+        second of figure layouts); once the window is laid out, the column's and row's sizes
+        (the default arrangement, kept for Restore), then the layout of the last run, if
+        there is one for these docks."""
+        self._tabify()
         QTimer.singleShot(0, self._start)
 
     def _start(self) -> None:
-        self.arrange()
+        self._sizes()
         self.default_state = self.window.saveState(LAYOUT_VERSION)
         self.restore()
         self.arranged = True
@@ -74,9 +78,23 @@ class DockLayout:
         """The default layout: every dock shown and docked, each that asks for it tabbed with
         the dock before it in its area (the one that says ``front`` in front), and the
         column's and row's sizes."""
+        self._tabify()
+        self._sizes()
+
+    def _heads(self) -> list[QDockWidget]:
+        """The first dock of each group of tabs (or a dock on its own), in order."""
+        seen: set[str] = set()
+        heads = []
+        for dock in self.docks:
+            area = getattr(dock, "area", "right")
+            if not (getattr(dock, "tabify", False) and area in seen):
+                heads.append(dock)
+            seen.add(area)
+        return heads
+
+    def _tabify(self) -> None:
         window = self.window
         before: dict[str, QDockWidget] = {}
-        heads: list[QDockWidget] = []
         fronts: list[QDockWidget] = []
         for dock in self.docks:
             dock.setFloating(False)
@@ -86,11 +104,14 @@ class DockLayout:
                 window.tabifyDockWidget(before[area], dock)
             else:
                 before[area] = dock
-                heads.append(dock)
             if getattr(dock, "front", False):
                 fronts.append(dock)
         for dock in fronts:
             dock.raise_()
+
+    def _sizes(self) -> None:
+        window = self.window
+        heads = self._heads()
         bottom = [d for d in heads if getattr(d, "area", "") == "bottom"]
         if bottom:
             window.resizeDocks(bottom, [BOTTOM_DOCK_HEIGHT] * len(bottom), Qt.Vertical)

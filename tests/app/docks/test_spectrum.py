@@ -56,7 +56,7 @@ def test_spectrum_dock_says_what_it_waits_for(window, qtbot, shapes):
     qtbot.waitUntil(lambda: "second mesh" in said(), timeout=5000)
 
 
-def test_band_slider_and_filter_bank_span_the_whole_range(window, shapes):
+def test_band_slider_and_filter_bank_span_the_whole_range(window, shapes, qtbot):
     # the default grid (issue 17): M = 100 cell centres over all of [log E_1, log E_N] of the
     # two spectra, σ = 7δ, computed here from the eigenvalues alone
     spectra = shapes[1]
@@ -67,7 +67,10 @@ def test_band_slider_and_filter_bank_span_the_whole_range(window, shapes):
     slider = steer(window).band_slider
     assert (slider.minimum(), slider.maximum()) == pytest.approx(ends, abs=1e-9)
     assert tuple(slider.value()) == pytest.approx(ends, abs=1e-9)  # the whole band
-    drawing = dock(window, "teaching-spectrum").plot.drawing
+    spectrum_dock = dock(window, "teaching-spectrum")
+    spectrum_dock.raise_()  # behind the Fields tab it draws nothing
+    qtbot.waitUntil(lambda: spectrum_dock.plot.drawing.sigma is not None, timeout=5000)
+    drawing = spectrum_dock.plot.drawing
     assert drawing.sigma == pytest.approx(7 * delta)
     assert (drawing.wks_energies[0], drawing.wks_energies[-1]) == pytest.approx(ends, abs=1e-9)
     # the outermost filters peak at the first and last eigenvalue's cell: on the log-λ axis

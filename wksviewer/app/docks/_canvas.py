@@ -10,7 +10,7 @@ import warnings
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import ConstrainedLayoutEngine
-from qtpy.QtCore import QTimer
+from qtpy.QtCore import QEvent, QTimer
 from qtpy.QtWidgets import QWidget
 
 __all__ = ["FigureWidget"]
@@ -47,6 +47,8 @@ class FigureWidget(QWidget):
         # a resized canvas is laid out before the draw its resize asks for
         self.canvas.mpl_connect("resize_event", lambda _event: self._resized())
         self.canvas.mpl_connect("draw_event", self._on_full_draw)
+        # a tab brought to the front is painted (it was "visible" all along, off screen)
+        self.canvas.installEventFilter(self)
         for artist in self.animated():
             artist.set_animated(True)
 
@@ -67,19 +69,29 @@ class FigureWidget(QWidget):
         """Lay the figure out again before its next draw."""
         self._layout_due = True
 
+    def on_screen(self) -> bool:
+        """Shown and not in a tab behind another (that one is "visible", off screen)."""
+        return self.isVisible() and not self.visibleRegion().isEmpty()
+
     def _resized(self) -> None:
         self._layout_due = True
-        self._lay_out()
+        if self.on_screen():
+            self._lay_out()
+        else:  # laid out and drawn once on screen: an unseen size is not worth a layout
+            self.canvas_dirty = True
 
     def draw(self) -> None:
         """Draw the canvas when the event loop comes round if it is on screen, else when it
         is shown."""
-        if self.isVisible() and self.canvas.width() > 0 and self.canvas.height() > 0:
+        if self.on_screen() and self.canvas.width() > 0 and self.canvas.height() > 0:
             self._draw_timer.start()
         else:
             self.canvas_dirty = True
 
     def _draw_now(self) -> None:
+        if not self.on_screen():  # gone behind a tab since the draw was asked for
+            self.canvas_dirty = True
+            return
         for artist in self.animated():
             artist.set_animated(True)  # a legend made anew is a new artist
         key = (self.background_key(), self.canvas.width(), self.canvas.height())
@@ -117,6 +129,12 @@ class FigureWidget(QWidget):
                 # when it is resized
                 warnings.filterwarnings("ignore", "constrained_layout not applied")
                 self._layout.execute(self.figure)
+
+    def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
+        if event.type() == QEvent.Paint and watched is self.canvas and self.canvas_dirty:
+            self.canvas_dirty = False
+            self._draw_timer.start()
+        return False
 
     def showEvent(self, event):  # noqa: N802 - Qt's name
         super().showEvent(event)
