@@ -176,13 +176,13 @@ def test_the_solver_process_runs_below_the_window(meshes):
 def test_the_distance_kernels_are_loaded_off_the_gui_thread():
     """warm_kernels loads both distance kernels, in float32 (the app's) and float64, in a thread."""
     from wksviewer.app.workers import warm_kernels
-    from wksviewer.core import distance
+    from wksviewer.core import _distance_kernels
 
     thread = warm_kernels()
     assert thread is not threading.current_thread()
     thread.join(120)
     assert not thread.is_alive()
-    for kernel in (distance._wks_kernel, distance._l2_kernel):
+    for kernel in (_distance_kernels.wks_kernel, _distance_kernels.l2_kernel):
         kinds = {str(signature[0]) for signature in kernel.signatures}
         assert {"array(float32, 1d, C)", "array(float64, 1d, C)"} <= kinds, kinds
 
@@ -207,3 +207,38 @@ def test_a_child_that_dies_or_will_not_stop_ends_its_job(qtbot, monkeypatch):
     job.cancel()
     qtbot.waitUntil(lambda: job.outcome == "cancelled", timeout=30000)
     assert not job.process.is_alive()
+
+
+def test_a_standby_solver_process_computes_the_next_spectrum(meshes):
+    """A solver process started ahead (the viewer starts two as it opens) is the one the next
+    spectrum runs in, and its spectrum is the one computed in-process."""
+    from wksviewer.app import _spectrum_process as standby_side
+
+    standby_side.start_standbys(1)
+    waiting = standby_side._standbys[0].process
+    pids = []
+    mesh = load_mesh(meshes["c"])
+    outcome, spectrum = _run_process(mesh, 10, False, lambda f, m: None, threading.Event(),
+                                     "fine.obj", started=lambda process: pids.append(process.pid))
+    assert outcome == "succeeded"
+    assert pids == [waiting.pid]
+    assert standby_side.take_standby() is None  # it was used up
+    waiting.join(10)
+    assert not waiting.is_alive()
+    reference = compute_spectrum(mesh, 10, cache=False)
+    np.testing.assert_allclose(spectrum.evals, reference.evals, rtol=1e-9)
+    overlap = np.abs(spectrum.evecs.T @ (reference.mass[:, None] * reference.evecs))
+    np.testing.assert_allclose(np.sort(overlap.max(axis=0)), 1.0, atol=1e-6)
+
+
+def test_standbys_nobody_takes_are_ended():
+    from wksviewer.app import _spectrum_process as standby_side
+
+    standby_side.start_standbys(2)
+    processes = [s.process for s in standby_side._standbys]
+    assert len(processes) == 2 and all(p.is_alive() for p in processes)
+    standby_side.stop_standbys()
+    assert standby_side.take_standby() is None
+    for process in processes:
+        process.join(10)
+        assert not process.is_alive()

@@ -89,3 +89,50 @@ def test_band_columns():
     middle = 0.5 * (axis[40] + axis[41])
     start, stop = descriptors.band_columns(middle, middle)
     assert stop - start == 1
+
+
+@pytest.fixture(scope="module")
+def wks_of_a_shape():
+    mesh = bumpy_ellipsoid(2)
+    spectrum = compute_spectrum(mesh, 60, cache=False)
+    return compute_descriptors([spectrum], "wks", n_energies=50).values[0]
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("metric", ["wks", "l2"])
+def test_the_numpy_path_the_viewer_starts_on_gives_the_kernels_numbers(wks_of_a_shape, dtype,
+                                                                        metric):
+    """While the numba kernels load (distance.defer_kernels: the viewer's first picks) numpy
+    computes the distances: the same numbers to float rounding, the same best matches."""
+    from wksviewer.core import distance
+
+    kernels = distance.load_kernels()
+    many = np.ascontiguousarray(wks_of_a_shape, dtype)
+    for vertex, band in [(0, (0, 50)), (17, (5, 31)), (100, (49, 50))]:
+        query = many[vertex]
+        numba_out = np.empty(len(many))
+        numpy_out = np.empty(len(many))
+        if metric == "wks":
+            kernels.wks_kernel(query, many, band[0], band[1], 0.3, numba_out)
+            distance._wks_numpy(query, many, band[0], band[1], 0.3, numpy_out)
+        else:
+            kernels.l2_kernel(query, many, band[0], band[1], numba_out)
+            distance._l2_numpy(query, many, band[0], band[1], numpy_out)
+        rtol = 2e-6 if dtype == np.float32 else 1e-13
+        np.testing.assert_allclose(numpy_out, numba_out, rtol=rtol, atol=rtol * numba_out.max())
+        assert numpy_out[vertex] == 0.0
+        assert np.array_equal(best_matches(numpy_out, 10), best_matches(numba_out, 10))
+
+
+def test_deferred_kernels_leave_the_distances_to_numpy_until_loaded(monkeypatch):
+    from wksviewer.core import distance
+
+    monkeypatch.setattr(distance, "_kernels", None)
+    monkeypatch.setattr(distance, "_deferred", True)
+    called = []
+    monkeypatch.setattr(distance, "_wks_numpy", lambda *a: called.append("numpy"))
+    wks_distance(np.ones(3), np.ones((2, 3)))
+    assert called == ["numpy"] and not distance.kernels_loaded()
+    distance.load_kernels_in_background().join(120)
+    assert distance.kernels_loaded()
+    np.testing.assert_allclose(wks_distance(np.ones(3), np.ones((2, 3))), [0.0, 0.0])

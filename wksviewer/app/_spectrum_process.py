@@ -11,6 +11,12 @@ The eigenvectors (n × k float64, large) do not travel through the queue: unpick
 the parent would hold its GIL. The child saves them as ``.npy`` in a folder the parent made,
 and sends the spectrum without them; the parent reads the file (numpy reads files without
 holding the GIL) and removes the folder.
+
+A solver process can also be started before any spectrum is asked for (:func:`start_standbys`,
+the viewer does it first thing): :func:`standby_child` imports the solver and loads its numba
+kernels (compiling them on a fresh install, seconds) at low priority while the window is
+still importing and building itself, then waits for one request and runs it as
+:func:`spectrum_child`. :func:`take_standby` hands the parent one that is still alive.
 """
 
 from __future__ import annotations
@@ -18,14 +24,29 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing
 import os
+import queue as queue_module
 import time
 import warnings
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 EVECS_FILE = "evecs.npy"
 #: How much lower than the window the solver process runs (``os.nice``).
 NICENESS = 10
+#: Seconds a standby solver process waits for its request before it ends.
+STANDBY_SECONDS = 120.0
+
+_lowered = False
+
+
+def _lower_priority() -> None:
+    """Below the window's priority, once per process (only in a process of its own: called
+    in-process, it would lower its caller)."""
+    global _lowered
+    if not _lowered and hasattr(os, "nice") and multiprocessing.parent_process() is not None:
+        os.nice(NICENESS)
+        _lowered = True
 
 
 def receive(light, path: str):
@@ -41,9 +62,7 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> Non
     computed beside it."""
     try:
         # below the window's priority: rotation and picks stay smooth while this computes
-        # (only in a process of its own: called in-process, it would lower its caller)
-        if hasattr(os, "nice") and multiprocessing.parent_process() is not None:
-            os.nice(NICENESS)
+        _lower_priority()
         from threadpoolctl import threadpool_limits
 
         from ..core import compute_spectrum
@@ -71,3 +90,89 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> Non
         queue.put(("done", dataclasses.replace(spectrum, evecs=np.zeros((0, 0))), path))
     except BaseException as exc:  # noqa: BLE001 - the parent turns it into plain words
         queue.put(("error", f"{type(exc).__name__}: {exc}" if not str(exc) else str(exc)))
+
+
+# ---------------------------------------------------------------- solver processes on standby
+
+class Standby(NamedTuple):
+    """A started solver process: its ``requests`` queue takes one ``(mesh, k, cache, folder,
+    threads)``; it answers on ``channel`` as :func:`spectrum_child` does; it sets ``warmed``
+    once warmed up (kept here too: the child unpickles it after this process made it)."""
+
+    process: multiprocessing.Process
+    requests: multiprocessing.Queue
+    channel: multiprocessing.Queue
+    warmed: object
+
+
+_standbys: list = []
+
+
+def _warm_up() -> None:
+    """Load what a solve needs: the solver's modules and numba kernels (from numba's cache, or
+    compiled), by solving a small mesh with the fast solver."""
+    from ..core import compute_spectrum
+    from ..core.shapes import icosphere
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        compute_spectrum(icosphere(4), 40, solver="fast", cache=False)
+
+
+def standby_child(requests, channel, after=None, warmed=None,
+                  timeout: float = STANDBY_SECONDS) -> None:
+    """Warm up (:func:`_warm_up`) at low priority — after the event ``after`` is set, if given:
+    the first standby compiles the kernels into numba's cache, the others then only load them
+    (on a fresh install two compiles at once would take twice the CPU) — set ``warmed``, then
+    run the one request that comes within ``timeout`` seconds (None on the queue, or none in
+    time: end)."""
+    _lower_priority()
+    if after is not None:
+        after.wait(timeout)
+    try:
+        _warm_up()
+    except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its compile
+        pass
+    if warmed is not None:
+        warmed.set()
+    try:
+        request = requests.get(timeout=timeout)
+    except queue_module.Empty:
+        return
+    if request is not None:
+        spectrum_child(channel, *request)
+
+
+def start_standbys(count: int) -> None:
+    """Start ``count`` solver processes on standby (as many as are not already waiting)."""
+    context = multiprocessing.get_context("spawn")
+    alive = [s for s in _standbys if s.process.is_alive()]
+    _standbys[:] = alive
+    before = None
+    for _ in range(count - len(alive)):
+        requests, channel, warmed = context.Queue(), context.Queue(), context.Event()
+        process = context.Process(target=standby_child,
+                                  args=(requests, channel, before, warmed),
+                                  name="wksviewer solver on standby", daemon=True)
+        process.start()
+        _standbys.append(Standby(process, requests, channel, warmed))
+        before = warmed
+
+
+def take_standby() -> Optional[Standby]:
+    """A standby process still waiting (it is then the caller's), or None."""
+    while _standbys:
+        standby = _standbys.pop(0)
+        if standby.process.is_alive():
+            return standby
+    return None
+
+
+def stop_standbys() -> None:
+    """End the standby processes nobody took."""
+    while _standbys:
+        standby = _standbys.pop()
+        standby.requests.put(None)
+        standby.process.join(1)
+        if standby.process.is_alive():
+            standby.process.terminate()

@@ -42,12 +42,30 @@ def run_app(paths: Sequence[str]) -> int:
               file=sys.stderr)
         return 2
     app = make_app()
+    paths = [str(p) for p in paths]
+    dataset = len(paths) == 1 and Path(paths[0]).is_dir()  # `wksviewer FOLDER`: a data set
+    if not dataset:  # the demo, one or two meshes, or a session (of two meshes)
+        # two solver processes (a pair's spectra are computed side by side) import the solver
+        # and load its numba kernels (on a fresh install: compile them) now, on the other core,
+        # while this one imports the window and builds it: a spectrum not in the cache then
+        # starts on a ready solver (see _spectrum_process.start_standbys)
+        from ._spectrum_process import start_standbys
+
+        start_standbys(2)
+    try:
+        return _run_window(app, paths, dataset)
+    finally:
+        from ._spectrum_process import stop_standbys
+
+        stop_standbys()
+
+
+def _run_window(app, paths: list, dataset: bool) -> int:
     from .window import MainWindow
 
     window = MainWindow()
     window.show()
-    paths = [str(p) for p in paths]
-    if len(paths) == 1 and Path(paths[0]).is_dir():  # `wksviewer FOLDER`: a data set
+    if dataset:
         window.open_dataset(paths[0])
         return int(app.exec())
     from .session_file import is_session_file

@@ -12,7 +12,7 @@ import logging
 from pathlib import Path
 from typing import Optional
 
-from qtpy.QtCore import QPoint, QSettings, Qt
+from qtpy.QtCore import QPoint, QSettings, Qt, QTimer
 from qtpy.QtGui import QAction, QKeySequence
 from qtpy.QtWidgets import (QDockWidget, QFileDialog, QHBoxLayout, QLabel, QMainWindow, QMenu,
                             QMessageBox, QVBoxLayout, QWidget)
@@ -28,6 +28,7 @@ from .recent import RecentFiles
 from .session_menu import install_session_menu
 from .scene.viewer import Scene, Viewports
 from ..core.correspondence import Correspondence, CorrespondenceError
+from ..core.distance import defer_kernels
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
 from .workers import (PAIR_THREADS, DescriptorRunner, Job, JobKind, ThreadJob, spectrum_job,
@@ -38,6 +39,9 @@ __all__ = ["MainWindow", "MESH_FILTER"]
 log = logging.getLogger(__name__)
 
 MESH_FILTER = "Meshes (*.obj *.ply *.off *.stl *.glb *.gltf);;All files (*)"
+#: The distance kernels load this long after the first distances are shown (their frame and
+#: the docks' redraws are done by then), or after the window is made if no distances came.
+KERNELS_AFTER_PICK_MS, KERNELS_AFTER_MS = 1000, 10000
 
 
 class MainWindow(QMainWindow):
@@ -73,7 +77,12 @@ class MainWindow(QMainWindow):
         self.dock_layout = DockLayout(self, self.settings)
         # a new σ, kind or N recomputes the descriptors in a thread, the latest request winning
         self.descriptor_runner = DescriptorRunner(self.session, parent=self)
-        warm_kernels()  # the first pick then finds the distance kernels loaded
+        # distances are computed with numpy until the numba kernels are loaded, in a thread,
+        # once the first distances are on screen (or a while after the window opened): the
+        # first pick does not wait for numba's import and load, nor its compile on a fresh install
+        defer_kernels()
+        self.kernels_loader = None
+        QTimer.singleShot(KERNELS_AFTER_MS, self._load_kernels)
         self.error_dialog: Optional[QMessageBox] = None
         self.last_error: Optional[str] = None
         #: The errors the open error dialog lists (all that came while it was open).
@@ -306,6 +315,12 @@ class MainWindow(QMainWindow):
         self._show_distances()
         self.scene.show_pick(s.pick, s.matches, s.true_correspondent())
         self.request_render()
+        if self.kernels_loader is None and any(d is not None for d in s.distances):
+            QTimer.singleShot(KERNELS_AFTER_PICK_MS, self._load_kernels)
+
+    def _load_kernels(self) -> None:
+        if self.kernels_loader is None:
+            self.kernels_loader = warm_kernels()
 
     def _show_distances(self) -> None:
         """The distances on both surfaces, on the session's color scale, with the caption

@@ -293,16 +293,22 @@ def _run_process(mesh, k: int, cache, report: Callable, cancel: threading.Event,
 
 
 def _supervise(folder, mesh, k, cache, report, cancel, label, started, warn, threads=None):
-    from ._spectrum_process import receive, spectrum_child
+    from ._spectrum_process import receive, spectrum_child, take_standby
 
-    context = multiprocessing.get_context("spawn")
-    channel = context.Queue()
     report(0.0, "starting the solver process")
+    standby = take_standby()  # one started at the app's start has its solver loaded already
     try:
-        process = context.Process(target=spectrum_child, name=f"wksviewer {label}",
-                                  args=(channel, mesh, int(k), cache, folder, threads),
-                                  daemon=True)
-        process.start()
+        if standby is not None:
+            process, channel = standby.process, standby.channel
+            standby.requests.put((mesh, int(k), cache, folder, threads))
+            standby.requests.cancel_join_thread()  # a child that died unread must not hold exit
+        else:
+            context = multiprocessing.get_context("spawn")
+            channel = context.Queue()
+            process = context.Process(target=spectrum_child, name=f"wksviewer {label}",
+                                      args=(channel, mesh, int(k), cache, folder, threads),
+                                      daemon=True)
+            process.start()
     except BaseException as exc:  # noqa: BLE001
         return "failed", plain_error(exc, label)
     started(process)
@@ -558,20 +564,10 @@ class DescriptorRunner:
 
 def warm_kernels() -> threading.Thread:
     """Load the distance kernels (numba, cached on disk; compiled on a fresh install) in a
-    background thread, while the window opens and the spectra compute: the first pick, and the
-    first switch to the HKS's L2 distance, otherwise wait for it on the GUI thread (a third of
-    a second from the cache, seconds to compile). The dispatchers are thread safe: a pick that
-    comes first waits for the same load."""
-    def run():
-        import numpy as np
+    background thread; until they are in, distances are computed with numpy (the window
+    calls :func:`~wksviewer.core.distance.defer_kernels` as it opens, and this once the
+    first distances are on screen: numba's import and load, half a second of the GIL, and on
+    a fresh install seconds of compiling, then do not delay the first pick)."""
+    from ..core.distance import load_kernels_in_background
 
-        from ..core.distance import METRICS, feature_distance
-
-        for dtype in (np.float32, np.float64):
-            query, many = np.ones(4, dtype), np.ones((3, 4), dtype)
-            for metric in METRICS:
-                feature_distance(metric, query, many)
-
-    thread = threading.Thread(target=run, name="wksviewer kernels", daemon=True)
-    thread.start()
-    return thread
+    return load_kernels_in_background()

@@ -6,47 +6,99 @@
   Sun et al.).
 
 Both take the descriptor of one query point and a matrix of descriptors and run in parallel
-(numba); a float32 matrix is computed in float32 (the pick path in the app passes one).
+(numba; numpy while the kernels load, see :func:`defer_kernels`); a float32 matrix is
+computed in float32 (the pick path in the app passes one).
 :func:`rank_of` is the project's one rank convention: the number of vertices ahead of a vertex
 in (distance, index) order, 0 for the best match (the app shows rank + 1).
 """
 
 from __future__ import annotations
 
-import numba
+import threading
+
 import numpy as np
 
 __all__ = ["wks_distance", "l2_distance", "feature_distance", "best_matches", "rank_of",
-           "band_slice", "METRICS"]
+           "band_slice", "METRICS", "load_kernels", "load_kernels_in_background",
+           "defer_kernels", "kernels_loaded"]
 
 METRICS = ("wks", "l2")
 
-# Descriptors are non-negative and finite, so fastmath is safe, and adding a tiny to the
-# denominator instead of branching on a + b > 0 gives 0 for 0/0 while letting the loop
-# vectorize. The accumulator takes the input's precision (query[start] - query[start] is a
-# typed zero): float32 in, float32 sums.
-@numba.njit(parallel=True, fastmath=True, cache=True)
-def _wks_kernel(query, descriptors, start, stop, delta, out):
-    n = descriptors.shape[0]
-    tiny = np.float32(1e-30)  # float32 keeps float32 input in float32 arithmetic
-    for i in numba.prange(n):
-        total = query[start] - query[start]
-        for j in range(start, stop):
-            a = query[j]
-            b = descriptors[i, j]
-            total += abs(a - b) / (a + b + tiny)
-        out[i] = total * delta
+# The numba kernels (:mod:`._distance_kernels`) load on the first call, unless a program that
+# must not wait for them (the viewer at start: numba's import and the kernels' load take half
+# a second, their compile on a fresh install seconds) calls defer_kernels(): then numpy
+# computes the same sums (to float rounding: tests/core/test_distance.py) until
+# load_kernels_in_background() has them.
+_kernels = None
+_lock = threading.Lock()
+_deferred = False
+#: Rows per block of the numpy path (its temporaries stay a few MB).
+_NUMPY_BLOCK = 16384
 
 
-@numba.njit(parallel=True, fastmath=True, cache=True)
-def _l2_kernel(query, descriptors, start, stop, out):
-    n = descriptors.shape[0]
-    for i in numba.prange(n):
-        total = query[start] - query[start]
-        for j in range(start, stop):
-            d = query[j] - descriptors[i, j]
-            total += d * d
-        out[i] = np.sqrt(total)
+def load_kernels():
+    """Import the numba kernels and load them for float32 and float64 (from numba's cache;
+    compiled if it has none). Thread safe; returns the kernels' module."""
+    global _kernels
+    with _lock:
+        if _kernels is None:
+            from . import _distance_kernels
+
+            _distance_kernels.compile_all()
+            _kernels = _distance_kernels
+    return _kernels
+
+
+def defer_kernels() -> None:
+    """Compute with numpy, never waiting for numba, until :func:`load_kernels_in_background`
+    (or :func:`load_kernels`) has loaded the kernels."""
+    global _deferred
+    _deferred = True
+
+
+def load_kernels_in_background() -> threading.Thread:
+    """:func:`load_kernels` in a daemon thread (calls meanwhile are computed with numpy if
+    :func:`defer_kernels` was called, else they wait for the same load)."""
+    thread = threading.Thread(target=load_kernels, name="wksviewer kernels", daemon=True)
+    thread.start()
+    return thread
+
+
+def kernels_loaded() -> bool:
+    """Whether distances are computed by the numba kernels now."""
+    return _kernels is not None
+
+
+def _loaded_kernels():
+    """The kernels' module, or None when they are deferred and not loaded yet (numpy then)."""
+    if _kernels is not None or _deferred:
+        return _kernels
+    return load_kernels()
+
+
+def _blocks(n: int):
+    for first in range(0, n, _NUMPY_BLOCK):
+        yield slice(first, min(first + _NUMPY_BLOCK, n))
+
+
+def _wks_numpy(query, descriptors, start, stop, delta, out):
+    # the kernel's sums in the input's precision, in numpy (another order of summation)
+    a = query[start:stop]
+    tiny = descriptors.dtype.type(1e-30)
+    for rows in _blocks(descriptors.shape[0]):
+        b = descriptors[rows, start:stop]
+        terms = np.abs(a - b)
+        terms /= a + b + tiny
+        out[rows] = terms.sum(axis=1)
+    out *= delta
+
+
+def _l2_numpy(query, descriptors, start, stop, out):
+    a = query[start:stop]
+    for rows in _blocks(descriptors.shape[0]):
+        d = a - descriptors[rows, start:stop]
+        d *= d
+        out[rows] = np.sqrt(d.sum(axis=1))
 
 
 def band_slice(n: int, band: slice | tuple[int, int] | None) -> tuple[int, int]:
@@ -100,7 +152,11 @@ def wks_distance(query: np.ndarray, descriptors: np.ndarray, delta: float = 1.0,
     query, descriptors = _prepare(query, descriptors)
     start, stop = band_slice(descriptors.shape[1], band)
     out = np.empty(descriptors.shape[0], np.float64)
-    _wks_kernel(query, descriptors, start, stop, float(delta), out)
+    kernels = _loaded_kernels()
+    if kernels is None:
+        _wks_numpy(query, descriptors, start, stop, float(delta), out)
+    else:
+        kernels.wks_kernel(query, descriptors, start, stop, float(delta), out)
     return out
 
 
@@ -109,7 +165,11 @@ def l2_distance(query: np.ndarray, descriptors: np.ndarray, band=None) -> np.nda
     query, descriptors = _prepare(query, descriptors)
     start, stop = band_slice(descriptors.shape[1], band)
     out = np.empty(descriptors.shape[0], np.float64)
-    _l2_kernel(query, descriptors, start, stop, out)
+    kernels = _loaded_kernels()
+    if kernels is None:
+        _l2_numpy(query, descriptors, start, stop, out)
+    else:
+        kernels.l2_kernel(query, descriptors, start, stop, out)
     return out
 
 
