@@ -3,7 +3,9 @@ the real window (under Xvfb, Mesa llvmpipe), with the stages in between (issue 1
 
 Per action and mesh pair it prints: the session update (ms), the renders it caused — counted
 per viewport of the main view (A, B) and of the Fields dock's view — and their time, the
-matplotlib redraws (count, time), and event → last frame presented. Actions:
+matplotlib redraws (count, time), and event → last frame presented (the end of the last turn of
+the event loop that painted a view or a plot: Qt composes the window and hands it to the
+display in that turn). Actions:
 
 * ``pick``: a left click (VTK press + release at a vertex of A) → both meshes recolored,
   lines, docks;
@@ -112,6 +114,22 @@ class Probe:
 
         self._resizes = Resizes()
         window.viewports.installEventFilter(self._resizes)
+        # a paint of a view or a plot: the turn of the event loop that painted them ends with
+        # the window composed and handed to the display (a frame presented)
+        painted = {id(view) for _, view in self.views}
+        painted |= {id(canvas) for canvas in window.findChildren(FigureCanvasQTAgg)}
+        self.painting = False
+
+        class Paints(QObject):
+            def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
+                if event.type() == QEvent.Paint and id(watched) in painted:
+                    probe.painting = True
+                return False
+
+        self._paints = Paints()
+        from qtpy.QtWidgets import QApplication
+
+        QApplication.instance().installEventFilter(self._paints)
         # when the session's new descriptors and distances are there (maybe from a thread)
         for signal in ("descriptors_changed", "distances_changed"):
             getattr(window.session, signal).connect(
@@ -128,6 +146,16 @@ class Probe:
         start = self._open.pop(key, None)
         if start is not None:
             self.events.append((key[0], key[1], start, time.perf_counter()))
+
+    def process_events(self, app) -> None:
+        """One turn of the event loop; if it painted a view or a plot, a "present" event
+        that ends when the turn does."""
+        self.painting = False
+        start = time.perf_counter()
+        app.processEvents()
+        if self.painting:
+            self.events.append(("present", "window", start, time.perf_counter()))
+            self.painting = False
 
     def since(self, t0):
         return [e for e in self.events if e[2] >= t0]
@@ -152,7 +180,7 @@ def _settle(app, probe, quiet_ms=400, limit_s=30.0, window=None):
     start = time.perf_counter()
     owed = start
     while True:
-        app.processEvents()
+        probe.process_events(app)
         time.sleep(0.002)
         now = time.perf_counter()
         if window is not None and _busy(window):
@@ -399,11 +427,19 @@ def measure(args) -> dict:
             row["clipped_after_rotation"] = _clipped_fraction(window)
             # a spectrum the cache does not hold: one more eigenpair than we have
             session.set_parameters(n_eigenpairs=args.eigenpairs + 20)
-            for _ in range(300):  # until the solver process runs
+            # until the solver process runs, and a little more (it has started computing),
+            # but not so long that a small mesh's spectrum is done before the rotation
+            for _ in range(300):
+                app.processEvents()
+                time.sleep(0.01)
+                if any(j.running for j in window.jobs):
+                    break
+            for _ in range(50):
                 app.processEvents()
                 time.sleep(0.01)
             running = any(j.running for j in window.jobs)
             busy = _rotation_frames(app, probe, window)
+            running = running and any(j.running for j in window.jobs)  # throughout
             window.cancel_jobs()
             row["rotate"] = {"idle_median_ms": idle[0], "idle_max_ms": idle[1],
                              "busy_median_ms": busy[0], "busy_max_ms": busy[1],

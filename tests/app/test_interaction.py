@@ -202,3 +202,29 @@ def test_the_views_draw_with_one_headlight_on_a_flat_background(window, qtbot):
             assert not renderer.GetGradientBackground(), (name, slot)
             actor = view.surface_actors[slot]
             assert actor is not None and actor.GetProperty().GetAmbient() == AMBIENT
+
+
+def test_a_pick_paints_its_texts_with_its_frame(window, qtbot):
+    """The Pick dock's new text is painted after the frame of the pick was rendered: the
+    window composes the texts and the frame once (not the texts first with the old frame)."""
+    from qtpy.QtCore import QEvent, QObject
+
+    quiet(qtbot, window)
+    label = dock(window, "pick").info_label
+    order = []
+
+    class Paints(QObject):
+        def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
+            if watched is label and event.type() == QEvent.Paint:
+                order.append("paint")
+            return False
+
+    paints = Paints()
+    label.installEventFilter(paints)
+    window.viewports.ren_win.AddObserver("StartEvent", lambda *_: order.append("render"))
+    for vertex in (visible_vertex(window, 0), 3):
+        order.clear()
+        window.session.set_pick(0, vertex)
+        qtbot.waitUntil(lambda: "paint" in order and "render" in order)
+        assert order.index("render") < order.index("paint"), order
+    label.removeEventFilter(paints)

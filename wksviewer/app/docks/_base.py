@@ -11,8 +11,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Optional, Protocol
 
-from qtpy.QtCore import QObject, QTimer
+from qtpy.QtCore import QObject
 from qtpy.QtWidgets import QDockWidget
+
+from ..soon import Soon
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..session import Session
@@ -129,8 +131,9 @@ class Dock(QDockWidget):
 
 class Latest(QObject):
     """Hands only the latest of a burst of values to ``apply``, once per turn of the event
-    loop (a zero single-shot timer): a slider dragged faster than the machine draws applies
-    as often as it can draw, never a queue of stale values, and its last value always.
+    loop (:class:`~wksviewer.app.soon.Soon`, before the window paints the slider's new place):
+    a slider dragged faster than the machine draws applies as often as it can draw, never a
+    queue of stale values, and its last value always.
 
     ``push(value)`` remembers the value and asks for the turn; ``flush()`` applies what is
     pending now (say on the slider's release).
@@ -141,15 +144,14 @@ class Latest(QObject):
         self._apply = apply
         self._value = None
         self._pending = False
-        self._timer = QTimer(self, singleShot=True, interval=0)
-        self._timer.timeout.connect(self.flush)
+        self._soon = Soon(self.flush, self)
 
     def push(self, value) -> None:
         self._value, self._pending = value, True
-        self._timer.start()
+        self._soon.ask()
 
     def flush(self) -> None:
-        self._timer.stop()
+        self._soon.cancel()
         if self._pending:
             self._pending = False
             self._apply(self._value)

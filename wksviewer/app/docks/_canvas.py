@@ -10,10 +10,25 @@ import warnings
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import ConstrainedLayoutEngine
-from qtpy.QtCore import QEvent, QTimer
+from qtpy.QtCore import QEvent
 from qtpy.QtWidgets import QWidget
 
+from ..soon import Soon
+
 __all__ = ["FigureWidget"]
+
+
+class _Canvas(FigureCanvasQTAgg):
+    """matplotlib's Qt canvas, whose :meth:`blit` asks Qt for the paint instead of painting
+    at once: the window then puts the new curves on screen in the same update as the frame of
+    the 3D view and the docks' new texts (one composition of the window, not one each)."""
+
+    def blit(self, bbox=None):
+        if bbox is None and self.figure:
+            bbox = self.figure.bbox
+        # Qt's logical pixels, top-left origin (the renderer's are physical, bottom-left)
+        left, bottom, width, height = (int(v / self.device_pixel_ratio) for v in bbox.bounds)
+        self.update(left, self.rect().height() - (bottom + height), width, height)
 
 
 class FigureWidget(QWidget):
@@ -33,15 +48,14 @@ class FigureWidget(QWidget):
                  min_height: int = 170):
         super().__init__(parent)
         self.figure = Figure(figsize=(width, height), layout="none")
-        self.canvas = FigureCanvasQTAgg(self.figure)
+        self.canvas = _Canvas(self.figure)
         self.canvas.setParent(self)
         self.canvas.setMinimumHeight(min_height)
         self._layout = ConstrainedLayoutEngine()
         self._layout_due = True
         self._background = None
         self._background_key = None
-        self._draw_timer = QTimer(self, singleShot=True, interval=0)
-        self._draw_timer.timeout.connect(self._draw_now)
+        self._draw_soon = Soon(self._draw_now, self)
         #: full draws and blits done (for tests and benchmarks)
         self.draws = {"full": 0, "blit": 0}
         # a resized canvas is laid out before the draw its resize asks for
@@ -84,7 +98,7 @@ class FigureWidget(QWidget):
         """Draw the canvas when the event loop comes round if it is on screen, else when it
         is shown."""
         if self.on_screen() and self.canvas.width() > 0 and self.canvas.height() > 0:
-            self._draw_timer.start()
+            self._draw_soon.ask()
         else:
             self.canvas_dirty = True
 
@@ -133,11 +147,11 @@ class FigureWidget(QWidget):
     def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
         if event.type() == QEvent.Paint and watched is self.canvas and self.canvas_dirty:
             self.canvas_dirty = False
-            self._draw_timer.start()
+            self._draw_soon.ask()
         return False
 
     def showEvent(self, event):  # noqa: N802 - Qt's name
         super().showEvent(event)
         if self.canvas_dirty:
             self.canvas_dirty = False
-            self._draw_timer.start()
+            self._draw_soon.ask()

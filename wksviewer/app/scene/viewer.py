@@ -19,6 +19,7 @@ from pyvistaqt import QtInteractor
 from qtpy.QtCore import QTimer
 
 from .._vtk import vtk
+from ..soon import Soon
 from .lines import CrossLines, world_to_display
 
 __all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
@@ -110,8 +111,9 @@ class Viewports(QtInteractor):
     dropped on its left half go to A, on its right half to B (when ``on_drop`` is given).
 
     :meth:`request_render` asks for a frame: however many times it is called, the window is
-    rendered once, when the event loop comes round (a single-shot zero timer), so an action
-    that changes colors, markers and lines costs one render per viewport.
+    rendered once, later in this turn of the event loop and before the window paints
+    (:class:`~wksviewer.app.soon.Soon`), so an action that changes colors, markers and lines
+    costs one render per viewport, and its frame reaches the screen with the docks' texts.
     """
 
     def __init__(self, parent=None, on_drop=None, multi_samples: Optional[int] = None):
@@ -119,17 +121,16 @@ class Viewports(QtInteractor):
         super().__init__(parent, shape=(1, 2), border=False, auto_update=False, **kwargs)
         self.on_drop = on_drop
         self.setAcceptDrops(on_drop is not None)
-        self._frame_timer = QTimer(self, singleShot=True, interval=0)
-        self._frame_timer.timeout.connect(self.render_now)
+        self._frame = Soon(self.render_now, self)
 
     def request_render(self) -> None:
         """Render once the current turn of the event loop is over (one frame for many asks)."""
         if not getattr(self, "_closed", False):
-            self._frame_timer.start()
+            self._frame.ask()
 
     def render_now(self) -> None:
         """Render at once (a frame asked for and not yet drawn is drawn now)."""
-        self._frame_timer.stop()
+        self._frame.cancel()
         self.iren.interactor.EnableRenderOn()
         if not getattr(self, "_closed", False):
             self.render()
@@ -141,7 +142,7 @@ class Viewports(QtInteractor):
         QTimer.singleShot(0, self.iren.interactor.EnableRenderOn)
 
     def close(self) -> None:
-        self._frame_timer.stop()
+        self._frame.cancel()
         super().close()
 
     def dragEnterEvent(self, event):  # noqa: N802 - Qt's name
