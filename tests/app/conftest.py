@@ -6,6 +6,7 @@ none is left behind (the pyvistaqt way)."""
 from __future__ import annotations
 
 import gc
+import logging
 import time
 from pathlib import Path
 
@@ -23,6 +24,29 @@ TEST_WINDOW_SIZE = (1100, 640)
 def _write(path: Path, vertices, faces) -> Path:
     trimesh.Trimesh(vertices, faces, process=False).export(path)
     return path
+
+
+@pytest.fixture(autouse=True)
+def no_failing_subscriber(monkeypatch):
+    """Every app test fails when a subscriber of a session event raised: the event logs it and
+    goes on (one broken view must not take the window down), so without this a view that
+    skips its update behind a traceback on stderr passes every test."""
+    from wksviewer.app import events
+
+    failures = []
+
+    class Collect(logging.Handler):
+        def emit(self, record):
+            failures.append(self.format(record))
+
+    handler = Collect(logging.ERROR)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    events.log.addHandler(handler)
+    try:
+        yield failures
+    finally:
+        events.log.removeHandler(handler)
+    assert not failures, "a session event's subscriber raised:\n" + "\n".join(failures)
 
 
 @pytest.fixture(scope="session")

@@ -327,6 +327,11 @@ class Session:
             source = FileSource(str(source))
         old = self.slots[slot].mesh
         self.slots[slot] = Slot(mesh=mesh, source=source)
+        # the distances and matches were the old mesh's: no event below may index them with
+        # the new mesh's vertices (or with a new ground truth); they come back with the
+        # descriptors
+        self.distances = [None, None]
+        self.matches = None
         if self.pick is not None and self.pick.slot == slot:
             self.pick = None
             self.pick_changed.emit(None)

@@ -250,3 +250,23 @@ def test_quick_steps_move_the_strength_and_make_nothing(qtbot, make_window, tube
     qtbot.mouseClick(dock.make_button, Qt.LeftButton)
     qtbot.waitUntil(lambda: len(dock.history) == 1 and not window.jobs, timeout=60000)
     assert [h.strength for h in dock.history] == [4]
+
+
+def test_a_full_size_b_after_a_decimated_one_with_a_pick_on_a(qtbot, make_window, tube_file):
+    """B went from a decimated copy (fewer vertices) to a full-size one while A held a pick:
+    the views looked the new ground truth up in the old B's distances (three IndexErrors
+    behind the window's back, stranger G9). The autouse no_failing_subscriber fails on any."""
+    window, dock = _open(qtbot, make_window, tube_file)
+    session = window.session
+    _make(qtbot, window, dock, "sampling", 5)
+    small = session.slots[1].mesh.n_vertices
+    assert small < session.slots[0].mesh.n_vertices
+    vertex = next(v for v in range(small, session.slots[0].mesh.n_vertices)
+                  if session.target_of_source()[v] < 0)  # beyond the small B, and removed
+    session.set_pick(0, vertex)
+    assert session.true_correspondent() is None
+    _make(qtbot, window, dock, "noise", 1)
+    assert session.slots[1].mesh.n_vertices == session.slots[0].mesh.n_vertices
+    qtbot.waitUntil(lambda: session.distances[1] is not None, timeout=30000)
+    assert session.true_correspondent() == vertex  # noise moves no vertex
+    assert session.summary()["true_rank"] is not None
