@@ -17,3 +17,16 @@ def deaf(channel, stop):
     channel.put(("progress", 0.1, "busy"))
     while True:
         time.sleep(0.05)
+
+
+def deaf_writer(channel, stop, folder):
+    """Writes a file atomically and never finishes it, nor looks at ``stop``."""
+    from pathlib import Path
+
+    from wksviewer.core.files import atomic_write
+
+    with atomic_write(Path(folder) / "figure.png") as out:
+        out.write(b"half a picture")
+        channel.put(("progress", 0.1, "writing"))
+        while True:
+            time.sleep(0.05)

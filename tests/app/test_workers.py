@@ -242,3 +242,25 @@ def test_standbys_nobody_takes_are_ended():
     for process in processes:
         process.join(10)
         assert not process.is_alive()
+
+
+def test_a_terminated_child_leaves_no_temporary_file(qtbot, monkeypatch, tmp_path):
+    # the Paper dock's Cancel on a child busy rendering a figure: after the grace it is
+    # terminated, and the picture it was writing left a .tmp-fig1-demo.png.XXXX (stranger G7)
+    from wksviewer.app import workers
+    from wksviewer.app.workers import ProcessJob
+
+    from ._children import deaf_writer
+
+    monkeypatch.setattr(workers, "CANCEL_GRACE", 0.3)
+    job = ProcessJob("figures", deaf_writer, (str(tmp_path),))
+    seen = []
+    job.progressed.connect(lambda fraction, text: seen.append(text))
+    job.start()
+    qtbot.waitUntil(lambda: "writing" in seen, timeout=30000)
+    assert [p.name for p in tmp_path.iterdir()][0].startswith(".tmp-figure.png.")
+    job.cancel()
+    qtbot.waitUntil(lambda: job.outcome == "cancelled", timeout=30000)
+    job.process.join(10)
+    assert not job.process.is_alive()
+    assert list(tmp_path.iterdir()) == []

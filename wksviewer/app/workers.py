@@ -479,7 +479,8 @@ class ProcessJob(Job):
     ``channel`` ``("progress", fraction, message)`` and ``("warning", text)`` while it works,
     then one of ``("done", result)``, ``("cancelled",)`` or ``("error", text)`` (plain words).
     Cancel sets the event ``stop`` (the child's cancel: it stops between steps, its outputs
-    whole); a child still busy :data:`CANCEL_GRACE` seconds later is terminated. A child that
+    whole); a child still busy :data:`CANCEL_GRACE` seconds later is terminated, and unwinds
+    (:mod:`._child`: a file it was writing atomically leaves no temporary behind). A child that
     dies without a word fails the job with its exit code.
     """
 
@@ -493,10 +494,13 @@ class ProcessJob(Job):
         self._target, self._args = None, ()
 
     def _body(self):
+        from ._child import run_child
+
         context = multiprocessing.get_context("spawn")
         channel, stop = context.Queue(), context.Event()
         try:
-            process = context.Process(target=self._target, args=(channel, stop, *self._args),
+            process = context.Process(target=run_child,
+                                      args=(self._target, channel, stop, *self._args),
                                       name=f"wksviewer {self.label}", daemon=True)
             process.start()
         except BaseException as exc:  # noqa: BLE001

@@ -130,7 +130,7 @@ def reproduce_child(channel, stop, out, data: Optional[str], figures: Sequence[i
         channel.put(("cancelled",))
     except (DataError, MeshError, ValueError, OSError) as exc:
         channel.put(("error", " ".join(str(exc).split())))
-    except BaseException as exc:  # noqa: BLE001 - the parent shows it in plain words
+    except Exception as exc:  # noqa: BLE001 - the parent shows it in plain words
         channel.put(("error", f"unexpected {type(exc).__name__}: {exc}"))
     else:
         made.results = [dataclasses.replace(r, figure=None) for r in made.results]
