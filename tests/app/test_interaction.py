@@ -146,6 +146,33 @@ def test_the_band_slider_answers_the_arrow_keys(window, qtbot):
     assert window.session.parameters.band == pytest.approx((low + step, high))
 
 
+def test_the_band_slider_shows_its_ends_once_in_boxes_that_take_a_typed_end(window, qtbot):
+    from qtpy.QtCore import Qt
+
+    quiet(qtbot, window)
+    session, dock_ = window.session, steer(window)
+    slider = dock_.band_slider
+    axis = session.descriptors.axis
+    low_box, high_box = slider.end_boxes()
+    # the boxes at the slider's ends show the band's ends; no labels over the handles
+    assert not any(label.isVisible() for label in slider._handle_labels)
+    assert low_box.isVisible() and high_box.isVisible()
+    assert (low_box.value(), high_box.value()) == pytest.approx(slider.value(), abs=0.01)
+    # typed into the upper box: the band's upper end (the lower one stays)
+    high_box.selectAll()
+    qtbot.keyClicks(high_box, f"{float(axis[60]):.2f}")
+    qtbot.keyClick(high_box, Qt.Key_Return)
+    quiet(qtbot, window)
+    assert session.parameters.band == pytest.approx((float(axis[0]), float(axis[60])),
+                                                    abs=0.01)
+    assert high_box.value() == pytest.approx(float(axis[60]), abs=0.01)
+    # the line below says what the boxes do not: how many samples the band holds
+    start, stop = session.band_columns
+    text = dock_.band_value.text()
+    assert text == f"{stop - start} of the {axis.shape[0]} energies in the band"
+    assert f"{float(axis[60]):.2f}" not in text
+
+
 def _rotate_on(window, qtbot, slot: int) -> None:
     """A left-button drag in ``slot``'s viewport through the interactor (a camera rotation)."""
     renderer = window.scene.renderers[slot]

@@ -18,14 +18,22 @@ __all__ = ["SteerDock", "BandSlider"]
 
 
 class BandSlider(QLabeledDoubleRangeSlider):
-    """The energy band: two handles, each with a box to type its value in, and the keys a
-    slider has: ←/→ (or ↓/↑) move the upper end by a step, with Shift the lower end, with Ctrl
-    the whole band; Page Up/Down ten steps; Home/End to the ends."""
+    """The energy band: two handles, and at the slider's two ends one box each that shows the
+    band's end and takes a typed one (the ends are shown there only, not also above the
+    handles); the keys a slider has: ←/→ (or ↓/↑) move the upper end by a step, with Shift the
+    lower end, with Ctrl the whole band; Page Up/Down ten steps; Home/End to the ends."""
 
     def __init__(self, orientation, parent=None):
         super().__init__(orientation, parent)
+        # superqt's enums, reached through the values they take (its module is private)
+        self.setHandleLabelPosition(type(self.handleLabelPosition()).NoLabel)
+        self.setEdgeLabelMode(type(self.edgeLabelMode()).LabelIsValue)
         self.setFocusPolicy(Qt.StrongFocus)
         self._slider.setFocusPolicy(Qt.StrongFocus)
+
+    def end_boxes(self):
+        """The boxes of the band's lower and upper end."""
+        return self._min_label, self._max_label
 
     def keyPressEvent(self, event):  # noqa: N802 - Qt's name
         key, modifiers = event.key(), event.modifiers()
@@ -78,8 +86,9 @@ class SteerDock(Dock):
         self.band_label = QLabel("Energy band (log E)", body)
         self.band_slider = BandSlider(Qt.Horizontal, body)
         self.band_slider.setToolTip("The energies (or times) eq. (11) sums over: drag the "
-                                    "handles, type a value in their boxes, or use the arrow "
-                                    "keys (Shift: the lower end, Ctrl: the whole band)")
+                                    "handles, type an end in the boxes at either side, or use "
+                                    "the arrow keys (Shift: the lower end, Ctrl: the whole "
+                                    "band)")
         self.band_value = QLabel(body)
         self.band_slider.valueChanged.connect(self._show_band)
         # a drag applies its latest value once per turn of the event loop (as fast as the
@@ -161,8 +170,8 @@ class SteerDock(Dock):
             self.band_value.setText("")
             return
         start, stop = d.band_columns(float(value[0]), float(value[1]))
-        self.band_value.setText(f"{value[0]:.2f} … {value[1]:.2f}  ({stop - start} of "
-                                f"{d.axis.shape[0]} samples)")
+        samples = "energies" if d.kind == "wks" else "times"
+        self.band_value.setText(f"{stop - start} of the {d.axis.shape[0]} {samples} in the band")
 
     def _on_band_moved(self, value) -> None:
         if not self._updating:
