@@ -270,3 +270,20 @@ def test_a_full_size_b_after_a_decimated_one_with_a_pick_on_a(qtbot, make_window
     qtbot.waitUntil(lambda: session.distances[1] is not None, timeout=30000)
     assert session.true_correspondent() == vertex  # noise moves no vertex
     assert session.summary()["true_rank"] is not None
+
+
+def test_a_new_b_does_not_show_the_previous_bs_hit_rate(qtbot, make_window, tube_file):
+    # a comparison cancelled during the new B's spectrum kept the old B's rate on screen
+    # (stranger G10): the rate line clears as the new copy arrives, and says why it stays empty
+    window, dock = _open(qtbot, make_window, tube_file)
+    _make(qtbot, window, dock, "noise", 1)
+    old = dock.rate_label.text()
+    assert "%" in old
+    seen = []
+    window.session.perturbation_changed.connect(lambda: seen.append(dock.rate_label.text()))
+    dock.make(2)
+    qtbot.waitUntil(lambda: bool(seen), timeout=30000)
+    assert seen[0] == "<b>Hit rate</b>: measured once B's spectrum is there"
+    qtbot.waitUntil(lambda: len(dock.history) == 2 and not window.jobs, timeout=60000)
+    rate = next(h for h in dock.history if h.strength == 2)
+    assert f"<b>{100 * rate.rate:.1f} %</b>" in dock.rate_label.text()  # then the new one

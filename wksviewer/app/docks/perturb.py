@@ -359,11 +359,20 @@ class PerturbDock(Dock):
             self.kind_box.setCurrentIndex(self.kind_box.findData(result.kind))
             self.strength_box.setValue(result.strength)
             self.seed_box.setValue(result.seed)
+        # the rate shown was the previous B's
+        if self.hit_job is not None and self.hit_job.running:
+            self.hit_job.cancel()
+        self.rate_label.setText("<b>Hit rate</b>: measured once B's spectrum is there")
         job = self.host.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
-            job.cancelled.connect(lambda: self._stop_sweep("cancelled"))
-            job.failed.connect(lambda _message: self._stop_sweep("the spectrum failed"))
+            job.cancelled.connect(lambda: self._no_spectrum("its computation was cancelled"))
+            job.failed.connect(lambda _message: self._no_spectrum("its computation failed"))
         self._refresh()
+
+    def _no_spectrum(self, why: str) -> None:
+        self._stop_sweep("cancelled" if "cancelled" in why else "the spectrum failed")
+        if self.lab.hit_rate_inputs() is None:
+            self.rate_label.setText(f"<b>Hit rate</b>: none, B has no spectrum ({why})")
 
     def _on_parameters(self, names) -> None:
         if names & {"band", "kind", "variance", "n_energies", "n_eigenpairs"}:
