@@ -201,11 +201,15 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                     theta, Y = theta[lowest], Y[:, lowest]
                     ritz = shift + 1.0 / theta
                     residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
-                    # a tenth of the certificate's limits (estimates are exact but for
-                    # rounding), a hundredth more after each failure
-                    strictness = ESTIMATE_MARGIN * estimate_tolerance / tolerance
-                    good = would_certify(ritz, residual, strictness * RESIDUAL_LIMIT,
-                                         strictness * tolerance)
+                    # half the certificate's residual limit (estimates are exact but for
+                    # rounding) and its eigenvalue tolerance, a hundredth of both more
+                    # after each failure: never later than when every residual is below the
+                    # tolerance (the criterion before: clusters, where the error bound is
+                    # η itself, still need that)
+                    strictness = estimate_tolerance / tolerance
+                    good = would_certify(ritz, residual,
+                                         strictness * ESTIMATE_MARGIN * RESIDUAL_LIMIT,
+                                         estimate_tolerance)
                     converged = int(np.argmin(good)) if not good.all() else nw
                     # (with σ inside the spectrum the pairs near it converge first, not the lowest)
                     done = min(int(good.sum()), k)
@@ -278,7 +282,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                         remaining = (k + 1 - converged) * (m - previous[0]) / (converged - previous[1])
                     previous = (m, converged)
                     step = int(np.clip(0.9 * remaining, b, max(b, m // 2)))
-                    step = max(b, step // b * b)  # (the basis grows by b: the check before it)
+                    # (the basis grows by b: the check before it; near the end every block,
+                    # a check costs less than a block of solves)
+                    step = b if step <= 3 * b else step // b * b
                     next_check = m + step if edge is None else m + b
 
                 if full:
@@ -350,8 +356,10 @@ def definite_shift(mass: np.ndarray) -> float:
     return -2.0 * math.pi / float(mass.sum())
 
 
-#: The share of the certificate's limits the residual estimates must reach before it is tried.
-ESTIMATE_MARGIN = 0.1
+#: The share of the certificate's residual limit the estimates must reach before it is tried
+#: (basis at 50k vertices, k = 100, with 0.1 / 0.5 / 1: 464 / 448 / 448 on each of
+#: bench_spectrum's three meshes, explicit residuals then at most 4.1e-7; k = 300: 736 each).
+ESTIMATE_MARGIN = 0.5
 
 
 def would_certify(ritz: np.ndarray, residual: np.ndarray, residual_limit: float,
