@@ -257,3 +257,52 @@ def test_fast_descriptors_is_what_the_session_uses(session):
     again = fast_descriptors(session.slots, session.parameters)
     for mine, theirs in zip(again.values, session.descriptors.values):
         np.testing.assert_array_equal(mine, theirs)
+
+
+def test_descriptors_computed_before_are_shown_again_without_computing(session, monkeypatch):
+    """σ dragged back to a value it passed, or a switch back to the WKS: the descriptors of
+    that parameter set come from the session's cache, at once; new meshes or spectra forget
+    them, and the cache keeps to its size."""
+    import wksviewer.app.session as module
+
+    asked = []
+    session.descriptor_runner = asked.append
+    session.set_pick(0, 5)
+    first = session.descriptors
+
+    def deliver():
+        request = asked.pop()
+        assert session.receive_descriptors(request, request.compute())
+
+    session.set_parameters(variance=4.0)
+    deliver()
+    at_four = session.descriptors
+    session.set_parameters(kind="hks")
+    deliver()
+    session.set_parameters(variance=7.0, kind="wks")  # the first parameter set: no request
+    assert asked == [] and session.descriptors is first and not session.descriptors_pending
+    session.set_parameters(variance=4.0)
+    assert asked == [] and session.descriptors is at_four
+    expected = fast_descriptors(session.slots, session.parameters)
+    np.testing.assert_array_equal(session.descriptors.stacked, expected.stacked)
+    # the distances follow the cached descriptors
+    np.testing.assert_array_equal(session.distances[1],
+                                  at_four.distances(0, 5, session.band_columns)[1])
+    # a result asked for and overtaken by a cached one is dropped when it comes
+    session.set_parameters(variance=9.0)
+    late = asked.pop()
+    session.set_parameters(variance=7.0)
+    assert session.descriptors is first
+    assert not session.receive_descriptors(late, late.compute())
+    assert session.descriptors is first
+    # new spectra: what was computed for the old ones is gone
+    session.set_spectrum(1, session.slots[1].spectrum)
+    session.set_parameters(variance=4.0)
+    assert len(asked) == 1
+    deliver()
+    # a cache of one parameter set's size keeps only the newest
+    monkeypatch.setattr(module, "DESCRIPTOR_CACHE_BYTES", session.descriptors.stacked.nbytes)
+    session.set_parameters(variance=5.0)
+    deliver()
+    session.set_parameters(variance=4.0)
+    assert len(asked) == 1

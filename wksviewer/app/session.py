@@ -21,6 +21,7 @@ the results to :meth:`Session.set_mesh` and :meth:`Session.set_spectrum`.
 from __future__ import annotations
 
 import logging
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
@@ -204,6 +205,12 @@ def fast_descriptors(slots, parameters: Parameters, grid=None) -> Descriptors:
                                grid=grid)
 
 
+#: The descriptors of parameter sets computed before (σ, descriptor, N, …) for the meshes and
+#: spectra as they are, kept up to this many bytes, newest last: a σ dragged back over values
+#: it passed, or a switch back to the WKS, shows them at once instead of computing them again.
+DESCRIPTOR_CACHE_BYTES = 256 * 2 ** 20
+
+
 @dataclass(frozen=True, eq=False)
 class DescriptorRequest:
     """New descriptors asked for by a parameter change: everything their computation reads,
@@ -234,6 +241,18 @@ class DescriptorRequest:
 
     def compute(self) -> Descriptors:
         return fast_descriptors(self.inputs, self.parameters, self.grid)
+
+    @property
+    def key(self) -> tuple:
+        """What its descriptors depend on (see :meth:`Session._descriptor_key`)."""
+        return _descriptor_key(self.epoch, self.slots, self.parameters,
+                               [s.spectrum for s in self.inputs], self.grid)
+
+
+def _descriptor_key(epoch, slots, parameters, spectra, grid) -> tuple:
+    p = parameters
+    return (epoch, tuple(slots), p.kind, p.n_energies, p.variance,
+            tuple(s.k for s in spectra), id(grid))
 
 
 class Session:
@@ -308,6 +327,8 @@ class Session:
         self._shown_number = 0  # the request whose descriptors are there
         self._descriptor_epoch = 0  # meshes and spectra as they are; results of before drop
         self._pending: Optional[DescriptorRequest] = None
+        #: key → (grid, descriptors), oldest first (see DESCRIPTOR_CACHE_BYTES)
+        self._descriptor_cache: OrderedDict = OrderedDict()
         self.counts = {"spectra": 0, "descriptors": 0, "distances": 0}
         for name in ("mesh_changed", "spectrum_changed", "descriptors_changed",
                      "parameters_changed", "pick_changed", "distances_changed",
@@ -688,25 +709,57 @@ class Session:
         ready = tuple(i for i, s in enumerate(self.slots) if s.spectrum is not None)
         if (background and self.descriptor_runner is not None and ready
                 and self.descriptors is not None and tuple(sorted(self._columns)) == ready):
+            grid = self._dataset_grid_for_kind()
+            cached = self._cached_descriptors(_descriptor_key(
+                self._descriptor_epoch, ready, self.parameters,
+                [self.slots[i].spectrum for i in ready], grid), grid)
+            if cached is not None:  # computed before: at once (a result on its way drops)
+                self._pending = None
+                self._shown_number = self._descriptor_number
+                self._apply_descriptors(ready, cached)
+                return
             self._pending = DescriptorRequest(
                 self._descriptor_number, self._descriptor_epoch, ready,
                 tuple(Slot(spectrum=self.slots[i].spectrum, squared32=self.slots[i].squared32)
-                      for i in ready), self.parameters, self._dataset_grid_for_kind())
+                      for i in ready), self.parameters, grid)
             self.descriptor_runner(self._pending)
             return
         # the meshes or spectra changed (or no runner): at once, and every result still on
         # its way belongs to what was there before
         self._descriptor_epoch += 1
+        self._descriptor_cache.clear()
         self._pending = None
         self._shown_number = self._descriptor_number
         descriptors, problem = None, None
         if ready:
+            grid = self._dataset_grid_for_kind()
             try:
                 descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters,
-                                               self._dataset_grid_for_kind())
+                                               grid)
             except ValueError as exc:  # e.g. spectra that share no eigenvalue range
                 problem = f"no descriptors: {exc}"
+            else:
+                self._keep_descriptors(_descriptor_key(
+                    self._descriptor_epoch, ready, self.parameters,
+                    [self.slots[i].spectrum for i in ready], grid), grid, descriptors)
         self._apply_descriptors(ready, descriptors, problem)
+
+    def _cached_descriptors(self, key, grid) -> Optional[Descriptors]:
+        entry = self._descriptor_cache.get(key)
+        if entry is None or entry[0] is not grid:
+            return None
+        self._descriptor_cache.move_to_end(key)
+        return entry[1]
+
+    def _keep_descriptors(self, key, grid, descriptors) -> None:
+        if key[0] != self._descriptor_epoch or descriptors is None:
+            return
+        self._descriptor_cache[key] = (grid, descriptors)
+        self._descriptor_cache.move_to_end(key)
+        total = sum(d.stacked.nbytes for _, d in self._descriptor_cache.values())
+        while total > DESCRIPTOR_CACHE_BYTES and len(self._descriptor_cache) > 1:
+            _, (_, dropped) = self._descriptor_cache.popitem(last=False)
+            total -= dropped.stacked.nbytes
 
     def receive_descriptors(self, request: "DescriptorRequest", descriptors,
                             problem: Optional[str] = None) -> bool:
@@ -715,7 +768,10 @@ class Session:
         still the ones it was computed for (a result that newer requests overtook is still
         shown while they compute: a drag of σ shows as many steps as the machine computes, the
         last one always); returns whether it was applied."""
-        if request.epoch != self._descriptor_epoch or request.number <= self._shown_number:
+        if request.epoch != self._descriptor_epoch:
+            return False
+        self._keep_descriptors(request.key, request.grid, descriptors)
+        if request.number <= self._shown_number:
             return False
         self._shown_number = request.number
         if self._pending is not None and self._pending.number <= request.number:
