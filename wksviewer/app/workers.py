@@ -40,7 +40,6 @@ from qtpy.QtCore import QObject, Qt, Signal, Slot
 
 from ..core import Cancelled, MeshError, compute_spectrum
 from ..core.correspondence import CorrespondenceError
-from ..core.eigen import DENSE_LIMIT
 
 __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "ProcessJob",
            "DescriptorRunner", "warm_kernels", "plain_error", "SUBPROCESS_MIN_VERTICES",
@@ -49,7 +48,9 @@ __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "Proces
 log = logging.getLogger(__name__)
 
 #: Meshes with more vertices than this get their spectrum computed in a subprocess.
-SUBPROCESS_MIN_VERTICES = DENSE_LIMIT
+SUBPROCESS_MIN_VERTICES: Optional[int] = None  # None: core.eigen.DENSE_LIMIT, read when needed
+# (importing the solvers costs the viewer's start about half a second, and a spectrum read
+# from the cache never needs them)
 
 
 class JobKind(enum.Enum):
@@ -435,7 +436,10 @@ class SpectrumJob(Job):
             return "succeeded", cached
         if self._cancel.is_set():
             return "cancelled", None
-        if mesh.n_vertices > SUBPROCESS_MIN_VERTICES:
+        limit = SUBPROCESS_MIN_VERTICES
+        if limit is None:
+            from ..core.eigen import DENSE_LIMIT as limit
+        if mesh.n_vertices > limit:
             self.in_subprocess = True
 
             def started(process):

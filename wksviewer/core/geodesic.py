@@ -24,7 +24,6 @@ from __future__ import annotations
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.sparse import csgraph
 
 from .mesh import Mesh
 from .progress import CancelFn, ProgressFn, check_cancel
@@ -82,6 +81,8 @@ class GeodesicSolver:
             return hit
         d = self._heat_distances(source) if self._heat is not None else None
         if d is None:
+            from scipy.sparse import csgraph  # (SciPy loads where it is used: core/mesh.py)
+
             d = csgraph.dijkstra(self.mesh.edge_graph, indices=source)
         d = np.where(np.isfinite(d), np.maximum(d, 0.0), np.inf)
         # the heat method has no notion of components: another component's values are noise

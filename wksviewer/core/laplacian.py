@@ -9,11 +9,16 @@ with one third of the area of every face around a vertex. The eigenproblem is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from .mesh import Mesh, Topology, lumped_mass
+
+# SciPy loads where a sparse matrix is first made, not when this module is imported (0.3 s of
+# the viewer's start, which reads its spectra from the cache and needs none)
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = ["Operators", "cotan_laplacian", "lumped_mass", "build_operators"]
 
@@ -67,6 +72,8 @@ def cotan_laplacian(vertices: np.ndarray, faces: np.ndarray) -> sp.csr_matrix:
     i = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
     j = np.concatenate([faces[:, 2], faces[:, 0], faces[:, 1]])
     w = 0.5 * np.concatenate([cot0, cot1, cot2])
+    import scipy.sparse as sp
+
     off = sp.coo_matrix((-w, (i, j)), shape=(n, n))
     off = off + off.T
     diagonal = -np.asarray(off.sum(axis=1)).ravel()
@@ -115,6 +122,8 @@ def _robust(mesh: Mesh):
     keep = np.flatnonzero(used)
     stiffness_used = stiffness_used.tocoo()
     n = mesh.n_vertices
+    import scipy.sparse as sp
+
     stiffness = sp.coo_matrix(
         (stiffness_used.data, (keep[stiffness_used.row], keep[stiffness_used.col])), shape=(n, n)
     ).tocsr()

@@ -12,10 +12,14 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+
+# SciPy loads where a sparse matrix is first made, not when this module is imported (0.3 s of
+# the viewer's start, which reads its spectra from the cache and needs none)
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = ["Mesh", "MeshError", "mesh_from_arrays", "Topology", "unique_edges", "face_areas",
            "lumped_mass"]
@@ -134,6 +138,8 @@ class Mesh:
     def edge_graph(self) -> sp.csr_matrix:
         """The symmetric (n, n) sparse matrix of edge lengths (each edge once in each
         direction): the graph of exact shortest paths along the edges."""
+        import scipy.sparse as sp
+
         edges, lengths, n = self.edges, self.edge_lengths, self.n_vertices
         graph = sp.coo_matrix((np.concatenate([lengths, lengths]),
                                (np.concatenate([edges[:, 0], edges[:, 1]]),
@@ -157,6 +163,9 @@ class Mesh:
     @cached_property
     def topology(self) -> "Topology":
         """Connected components (over faces) and boundary / non-manifold edge counts."""
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import connected_components
+
         n = self.n_vertices
         edges, counts = self.edges, self.edge_face_counts
         graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))

@@ -17,7 +17,6 @@ import numpy as np
 
 from .cache import (EVECS_DTYPE, cache_dir, cache_key, prune, read_spectrum,
                     remove_stale_temporaries, size_limit, write_spectrum)
-from .eigen import solve_lowest
 from .laplacian import build_operators
 from .mesh import Mesh
 from .progress import CancelFn, ProgressFn, check_cancel, sub_progress
@@ -147,6 +146,10 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     report = sub_progress(progress, 0.0, 1.0)
     report(0.0, "building Laplacian")
     operators = build_operators(mesh, laplacian)
+    # the solvers (SciPy's sparse linear algebra, numba) load here, not when the module is
+    # imported: a program that only reads cached spectra (the viewer's start) never needs them
+    from .eigen import solve_lowest
+
     used = operators.mass > 0
     area = float(operators.mass.sum())
     stiffness = operators.stiffness[used][:, used]
@@ -184,11 +187,10 @@ def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian:
     """A :class:`ClusterWarning` when the last eigenvalue repeats beyond the k returned. Only a
     repeated last eigenvalue (a symmetric shape) is looked at further: then Sylvester's inertia
     of ``L − σM`` just above it counts the eigenvalues below σ (one factorization)."""
-    from .eigen.fast import CertificationError, count_below, fill_reducing_order
-
     evals = spectrum.evals
     if spectrum.k < k or evals.size < 2 or evals[-1] - evals[-2] > DEGENERATE_RTOL * evals[-1]:
         return  # the mesh gave all it has, or the last eigenvalue stands apart
+    from .eigen.fast import CertificationError, count_below, fill_reducing_order
     first, _ = eigenvalue_cluster(evals, evals.size - 1, rtol=DEGENERATE_RTOL)
     operators = build_operators(mesh, spectrum.laplacian if laplacian == "auto" else laplacian)
     used = operators.mass > 0

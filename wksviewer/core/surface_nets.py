@@ -6,8 +6,6 @@ result is a closed manifold (one fan of faces at every vertex). The demo critter
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from .mesh import unique_edges
 
@@ -158,6 +156,9 @@ def flip_edges(vertices: np.ndarray, faces: np.ndarray, passes: int = 6) -> np.n
 def largest_component(vertices: np.ndarray, faces: np.ndarray):
     n = vertices.shape[0]
     edges = unique_edges(faces, n)
+    import scipy.sparse as sp  # SciPy loads where it is used (see core/mesh.py)
+    from scipy.sparse.csgraph import connected_components
+
     graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
     keep_label = np.bincount(labels[faces[:, 0]]).argmax()
@@ -187,6 +188,9 @@ def fans_per_vertex(n: int, faces: np.ndarray) -> np.ndarray | None:
     # starts at v: the next half-edge around v
     previous = (np.arange(3 * m) + 2 * m) % (3 * m)
     next_around = twin[previous]
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
     graph = sp.coo_matrix((np.ones(3 * m), (np.arange(3 * m), next_around)), shape=(3 * m, 3 * m))
     _, cycle = connected_components(graph, directed=False)
     fans = np.zeros(n, dtype=np.int64)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Optional
 
-import numba
 import numpy as np
 
 from ..correspondence import Correspondence
@@ -18,57 +17,6 @@ from ..distance import band_slice
 from ..progress import CancelFn, ProgressFn, check_cancel
 
 __all__ = ["match_ranks"]
-
-
-import numba
-
-@numba.njit(inline="always")
-def _distance(query, row, is_wks, start, stop, delta):
-    # the same arithmetic, in the same order, as the kernels of distance.py
-    total = 0.0
-    if is_wks:
-        for j in range(start, stop):
-            a = query[j]
-            b = row[j]
-            s = a + b
-            if s > 0:
-                total += abs(a - b) / s
-        return total * delta
-    for j in range(start, stop):
-        d = query[j] - row[j]
-        total += d * d
-    return np.sqrt(total)
-
-
-@numba.njit(parallel=True, cache=True)
-def _rank_kernel(values_a, values_b, references, target_start, targets, usable, is_wks,
-                 start, stop, delta, ranks, best):
-    n = values_b.shape[0]
-    for r in numba.prange(references.shape[0]):
-        query = values_a[references[r]]
-        # the true counterpart that comes first in (distance, index) order
-        dt = np.inf
-        t = n
-        for p in range(target_start[r], target_start[r + 1]):
-            j = targets[p]
-            d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
-                else np.inf
-            if d < dt or (d == dt and j < t):
-                dt = d
-                t = j
-        ahead = 0
-        nearest = np.inf
-        nearest_index = 0
-        for j in range(n):
-            d = _distance(query, values_b[j], is_wks, start, stop, delta) if usable[j] \
-                else np.inf
-            if d < dt or (d == dt and j < t):
-                ahead += 1
-            if d < nearest:
-                nearest = d
-                nearest_index = j
-        ranks[r] = ahead
-        best[r] = nearest_index
 
 
 def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarray,
@@ -112,6 +60,8 @@ def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarr
     ranks = np.empty(references.shape[0], np.int64)
     best = np.empty(references.shape[0], np.int64)
     start, stop = band_slice(values_b.shape[1], band)
+    from ._rank_kernel import rank_kernel  # numba loads here, on the first evaluation
+
     # blocks keep progress and cancel responsive; each block runs in parallel
     block = 64
     for first in range(0, references.shape[0], block):
@@ -121,9 +71,9 @@ def match_ranks(values_a: np.ndarray, values_b: np.ndarray, references: np.ndarr
         chunk = slice(first, first + block)
         found = lists[chunk]
         target_start = np.concatenate([[0], np.cumsum([f.size for f in found])]).astype(np.int64)
-        _rank_kernel(values_a, values_b, references[chunk], target_start,
-                     np.concatenate(found).astype(np.int64), usable, metric == "wks",
-                     start, stop, float(delta), ranks[chunk], best[chunk])
+        rank_kernel(values_a, values_b, references[chunk], target_start,
+                    np.concatenate(found).astype(np.int64), usable, metric == "wks",
+                    start, stop, float(delta), ranks[chunk], best[chunk])
     if progress:
         progress(1.0, "matching reference points")
     return ranks, best

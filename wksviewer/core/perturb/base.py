@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from ..mesh import Mesh, mesh_from_arrays
+
+if TYPE_CHECKING:  # SciPy loads where it is used (see core/mesh.py)
+    import scipy.sparse as sp
 
 __all__ = ["STRENGTHS", "PerturbError", "Perturbation", "Kind", "check_arguments", "result_name",
            "submesh", "drop_fragments", "face_components", "neighbours_within"]
@@ -102,6 +103,9 @@ def drop_fragments(faces: np.ndarray, kept: np.ndarray, n: int,
     sub = faces[index]
     if sub.size == 0:
         return kept
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
     graph = sp.coo_matrix((np.ones(2 * len(sub)),
                            (sub[:, :2].ravel(), sub[:, 1:].ravel())), shape=(n, n))
     _, labels = connected_components(graph, directed=False)

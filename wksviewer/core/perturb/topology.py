@@ -7,8 +7,6 @@ import math
 from typing import Optional
 
 import numpy as np
-from scipy.sparse.csgraph import dijkstra
-from scipy.spatial import cKDTree
 
 from ..mesh import Mesh, unique_edges
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
@@ -161,6 +159,8 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
     """Up to ``count`` (p, q, gap, tube): vertices that face each other across a gap but are
     far apart on the surface, nearest gaps first, at least three edges from each other, with
     the triangles that join their one-rings."""
+    from scipy.spatial import cKDTree  # here: SciPy's spatial module is 0.2 s of an import
+
     vertices = mesh.vertices
     area = mesh.area()
     reach = max(r for r, _ in SHORTCUT_TIERS) * math.sqrt(area)
@@ -213,6 +213,8 @@ def _shortcut_pairs(mesh: Mesh, count: int, rng: np.random.Generator,
 def _try_shortcut(mesh, a, b, gap, far, graph, tree, interior, blocked, sense):
     """(a, b', gap, tube) when a and b are more than ``far`` apart on the surface and their
     one-rings can be joined; b' is the vertex across the gap nearest to a."""
+    from scipy.sparse.csgraph import dijkstra
+
     vertices = mesh.vertices
     if blocked[a] or blocked[b]:
         return None
