@@ -201,14 +201,15 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                     theta, Y = theta[lowest], Y[:, lowest]
                     ritz = shift + 1.0 / theta
                     residual = ritz_residuals(shifted, mass, Q, R, Y[m - last:m], theta)
-                    # half the certificate's residual limit (estimates are exact but for
-                    # rounding) and its eigenvalue tolerance, a hundredth of both more
+                    # the certificate's residual limit (with σ inside the spectrum half of
+                    # it: rounding, see .refinement) and its eigenvalue tolerance, a hundredth
+                    # of both more
                     # after each failure: never later than when every residual is below the
                     # tolerance (the criterion before: clusters, where the error bound is
                     # η itself, still need that)
                     strictness = estimate_tolerance / tolerance
-                    good = would_certify(ritz, residual,
-                                         strictness * ESTIMATE_MARGIN * RESIDUAL_LIMIT,
+                    margin = ESTIMATE_MARGIN if interior else 1.0
+                    good = would_certify(ritz, residual, strictness * margin * RESIDUAL_LIMIT,
                                          estimate_tolerance)
                     converged = int(np.argmin(good)) if not good.all() else nw
                     # (with σ inside the spectrum the pairs near it converge first, not the lowest)
@@ -357,8 +358,10 @@ def definite_shift(mass: np.ndarray) -> float:
 
 
 #: The share of the certificate's residual limit the estimates must reach before it is tried
-#: (basis at 50k vertices, k = 100, with 0.1 / 0.5 / 1: 464 / 448 / 448 on each of
-#: bench_spectrum's three meshes, explicit residuals then at most 4.1e-7; k = 300: 736 each).
+#: with σ inside the spectrum (below it: the limit itself; the estimates are exact but for
+#: rounding, larger inside). Basis with σ below, k = 100, share 0.1 / 0.5 / 1: 50k vertices
+#: 464 / 448 / 448 on each of bench_spectrum's three meshes, 150k 464 / 464 / 448 (explicit
+#: residuals then at most 6.9e-7); σ inside, 50k, k = 300: 736 for each share.
 ESTIMATE_MARGIN = 0.5
 
 
