@@ -44,3 +44,37 @@ def test_signature_labels_and_legend_fit_a_docks_figure():
             assert _inside(figure, artist), (kind, artist)
         legend = ax.get_legend().get_window_extent(figure.canvas.get_renderer())
         assert legend.y0 >= ax.get_window_extent().y1 - 1  # above the axes
+
+
+def test_a_narrow_signature_figure_puts_its_legend_on_more_rows():
+    """At 600 px wide the three entries side by side were printed over each other and the
+    constrained layout squeezed the axes to a third of the figure to make room (stranger G8)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from wksviewer.app.plots.signature import SignatureArtists
+
+    axis = np.linspace(2, 8, 100)
+    curves = {"pick": ("picked: A vertex 3869", np.exp(-(axis - 4) ** 2)),
+              "best": ("best match: B vertex 4167 (d = 0.105)", np.exp(-(axis - 4) ** 2)),
+              "true": ("true correspondent: B vertex 3869 (rank 155)", np.exp(-(axis - 4) ** 2))}
+    columns = {}
+    for width in (12.0, 6.0, 3.2):
+        figure = Figure(figsize=(width, 2.6), dpi=100, layout="constrained")
+        FigureCanvasAgg(figure)
+        ax = figure.add_subplot()
+        artists = SignatureArtists(ax)
+        artists.update(axis, "wks", curves, band=(3.0, 6.0))
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        legend = ax.get_legend()
+        columns[width] = legend._ncols
+        boxes = [t.get_window_extent(renderer) for t in legend.get_texts()]
+        for i, one in enumerate(boxes):
+            assert one.x1 <= figure.bbox.x1 + 0.5, (width, legend.get_texts()[i].get_text())
+            for other in boxes[i + 1:]:
+                assert not one.overlaps(other), (width, one, other)
+        assert ax.get_window_extent(renderer).width >= 0.6 * figure.bbox.width, width
+        if width >= 6.0:  # (at 320 px the x label alone is wider than the figure)
+            assert _inside(figure, ax.xaxis.label)
+    assert columns[12.0] == 3 and columns[6.0] < 3 and columns[3.2] == 1

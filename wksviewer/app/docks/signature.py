@@ -73,6 +73,13 @@ class SignaturePlot(FigureWidget):
         self._last = (axis, kind, curves, band, marker, message)
         self._redraw()
 
+    def _resized(self) -> None:
+        # the legend's columns follow the width before the layout makes room for it
+        if self.artists is not None and self.artists.refit_legend():
+            for artist in self.animated():
+                artist.set_animated(True)
+        super()._resized()
+
     def _redraw(self) -> None:
         axis, kind, curves, band, marker, message = self._last
         self.drawing = self.artists.update(axis, kind, curves, band, marker,

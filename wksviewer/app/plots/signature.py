@@ -85,6 +85,7 @@ class SignatureArtists:
         self._titled = None
         self._legend_labels = None
         self._legend_handles = ()
+        self._legend_columns = 3
 
     def update(self, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
                marker: Optional[float] = None, log_y: bool = False,
@@ -178,28 +179,67 @@ class SignatureArtists:
         legend = self.ax.get_legend()
         return [*self.lines.values(), self.band, self.marker] + ([legend] if legend else [])
 
-    def _legend(self, empty: bool) -> None:
-        """The legend, above the axes (never over the curves), in three columns: made again
-        when the artists it lists change, its texts changed in place when only they do."""
+    def _legend(self, empty: bool, refit: bool = False) -> None:
+        """The legend, above the axes (never over the curves), in as many columns (three at
+        most) as fit the figure's width: made again when the artists it lists or its columns
+        change, its texts changed in place when only they do. ``refit``: the figure was
+        resized, count the columns again."""
         ax = self.ax
         handles = tuple([] if empty else [a for a in (*self.lines.values(), self.band,
                                                       self.marker) if a.get_visible()])
         labels = tuple(h.get_label() for h in handles)
         legend = ax.get_legend()
-        if labels == self._legend_labels:
+        if labels == self._legend_labels and not refit:
             return
-        if legend is not None and handles == self._legend_handles:
+        columns = self._columns_that_fit(labels) if handles else 3
+        if legend is not None and handles == self._legend_handles \
+                and columns == self._legend_columns:
             for text, label in zip(legend.get_texts(), labels):
                 text.set_text(label)
         else:
             if legend is not None:
                 legend.remove()
             if handles:
-                ax.legend(handles, labels, fontsize=7.5, loc="lower left", ncols=3,
-                          bbox_to_anchor=(0.0, 1.01, 1.0, 0.1), mode="expand", frameon=False,
-                          borderaxespad=0.0, handlelength=1.8, columnspacing=1.0)
+                ax.legend(handles, labels, ncols=columns, mode="expand", **LEGEND_STYLE)
         self._legend_handles = handles
         self._legend_labels = labels
+        self._legend_columns = columns
+
+    def refit_legend(self) -> bool:
+        """After a resize: the legend's columns for the new width. True if they changed."""
+        before = self._legend_columns
+        self._legend(not any(line.get_visible() for line in self.lines.values()), refit=True)
+        return self._legend_columns != before
+
+    def _columns_that_fit(self, labels) -> int:
+        """The most columns (3, 2, 1) whose widest entries, side by side, fit the figure's
+        width less its margins: a narrow dock puts the legend on more rows instead of
+        printing its entries over each other (and squeezing the axes to make room)."""
+        figure = self.ax.figure
+        renderer = figure.canvas.get_renderer()
+        available = 0.86 * figure.bbox.width
+        style = {k: v for k, v in LEGEND_STYLE.items() if k in ("fontsize",)}
+        sizes = []
+        for label in labels:
+            text = figure.text(0, 0, label, **style)
+            sizes.append(text.get_window_extent(renderer).width)
+            text.remove()
+        points = figure.dpi / 72.0
+        unit = LEGEND_STYLE["fontsize"] * points  # legend spacings are in font sizes
+        entry = (LEGEND_STYLE["handlelength"] + 0.8) * unit  # the line sample and its gap
+        for columns in (3, 2, 1):
+            rows = [sizes[i::columns] for i in range(columns)]
+            widest = [max(r) for r in rows if r]
+            need = sum(w + entry for w in widest) + (len(widest) - 1) * \
+                LEGEND_STYLE["columnspacing"] * unit
+            if need <= available:
+                return columns
+        return 1
+
+
+#: How the Signature legend above the axes looks (its columns are counted to fit).
+LEGEND_STYLE = dict(fontsize=7.5, loc="lower left", bbox_to_anchor=(0.0, 1.01, 1.0, 0.1),
+                    frameon=False, borderaxespad=0.0, handlelength=1.8, columnspacing=1.0)
 
 
 def draw_signature(ax, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
