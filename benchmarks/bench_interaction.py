@@ -11,7 +11,8 @@ display in that turn). Actions:
   lines, docks;
 * ``sigma`` / ``band``: a drag of the σ/δ slider (of the band's upper handle) for
   ``--drag-seconds`` with a value every 16 ms: updates drawn per second, and whether the last
-  value is the one on screen;
+  value is the one on screen; the σ drag is repeated with the session's cache of descriptors
+  computed before holding only the newest set ("sigma uncached": every step computes);
 * ``kind``: descriptor WKS → HKS → WKS;
 * ``rotate``: a rotation drag on B's viewport, frame times idle and while a spectrum computes.
 
@@ -393,6 +394,18 @@ def measure(args) -> dict:
             values = [int(v) for v in np.round(7 + 5 * np.sin(np.linspace(0, 3 * np.pi, steps)))]
             values[-1] = 9
             row["sigma"] = _drag(app, probe, window, slider, values, "sigma")
+            # the same drag again with the session's cache of descriptors computed before
+            # (where the tree has one) holding only the newest set: every step computes
+            import wksviewer.app.session as session_module
+
+            if hasattr(session_module, "DESCRIPTOR_CACHE_BYTES"):
+                kept = session_module.DESCRIPTOR_CACHE_BYTES
+                session_module.DESCRIPTOR_CACHE_BYTES = 0
+                session._descriptor_cache.clear()
+                slider.setValue(7)
+                _settle(app, probe, window=window)
+                row["sigma uncached"] = _drag(app, probe, window, slider, values, "sigma")
+                session_module.DESCRIPTOR_CACHE_BYTES = kept
         if "band" in args.actions:
             slider = _steer(window, "band_slider")
             axis = session.descriptors.axis
@@ -487,7 +500,7 @@ def report(all_results) -> None:
                           f"{_fmt(stage['render_ms'])} | {stage['plot_draws']} / "
                           f"{_fmt(stage['plot_ms'])} | {stage.get('view_resizes', 0)} | "
                           f"{_fmt(stage['total_ms'])} |")
-            for action in ("sigma", "band"):
+            for action in ("sigma", "sigma uncached", "band"):
                 if action in row:
                     d = row[action]
                     print(f"| {size} | {action} drag | | | | | | | {d['updates_per_s']:.1f} updates/s, "

@@ -77,3 +77,29 @@ def test_hks_is_drawn_against_log_time(window, qtbot, shapes):
     np.testing.assert_allclose(plot.curves["pick"], core.values[0][3], rtol=1e-4)
     assert "log time" in plot.axes.get_xlabel()
     assert "Σ" in plot.axes.get_ylabel()  # the scaled HKS says what it is divided by
+
+
+def test_the_legend_is_drawn_anew_only_when_its_texts_change(window, qtbot):
+    """Its picture is put back over the kept background while the texts stay; what is on the
+    canvas is then what a full draw gives, pixel for pixel."""
+    plot = dock(window, "teaching-signature").plot
+    session = window.session
+    session.set_pick(0, 5)
+    qtbot.waitUntil(lambda: plot.axes.get_legend() is not None)
+    qtbot.wait(100)
+    legend = plot.axes.get_legend()
+    drawn = []
+    original = legend.draw
+    legend.draw = lambda renderer: (drawn.append(1), original(renderer))[1]
+    blits = plot.draws["blit"]
+    session.set_parameters(n_matches=7)  # new distances, same labels
+    qtbot.waitUntil(lambda: plot.draws["blit"] > blits)
+    assert plot.axes.get_legend() is legend and drawn == []
+    kept = np.asarray(plot.canvas.buffer_rgba()).copy()
+    plot.canvas.draw()  # a full draw, the legend drawn anew
+    assert drawn == [1]
+    np.testing.assert_array_equal(np.asarray(plot.canvas.buffer_rgba()), kept)
+    blits = plot.draws["blit"]
+    session.set_pick(0, 9)  # new labels
+    qtbot.waitUntil(lambda: plot.draws["blit"] > blits)
+    assert "vertex 9" in legend.get_texts()[0].get_text() and len(drawn) == 2

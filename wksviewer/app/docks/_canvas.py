@@ -10,6 +10,7 @@ import warnings
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import ConstrainedLayoutEngine
+from matplotlib.legend import Legend
 from qtpy.QtCore import QEvent
 from qtpy.QtWidgets import QWidget
 
@@ -55,6 +56,7 @@ class FigureWidget(QWidget):
         self._layout_due = True
         self._background = None
         self._background_key = None
+        self._legend_picture = None  # (texts, picture) of the legend over the background
         self._draw_soon = Soon(self._draw_now, self)
         #: full draws and blits done (for tests and benchmarks)
         self.draws = {"full": 0, "blit": 0}
@@ -125,6 +127,7 @@ class FigureWidget(QWidget):
         """After a full draw (ours or Qt's): keep the background, draw the moving artists."""
         self.draws["full"] += 1
         self._background = self.canvas.copy_from_bbox(self.figure.bbox)
+        self._legend_picture = None
         self._background_key = (self.background_key(), self.canvas.width(),
                                 self.canvas.height())
         self._draw_animated()
@@ -132,7 +135,22 @@ class FigureWidget(QWidget):
     def _draw_animated(self) -> None:
         for artist in self.animated():
             if artist.get_visible() and artist.axes is not None:
-                artist.axes.draw_artist(artist)
+                if isinstance(artist, Legend):
+                    self._draw_legend(artist)
+                else:
+                    artist.axes.draw_artist(artist)
+
+    def _draw_legend(self, legend) -> None:
+        """A legend's texts cost most of a blit (their glyphs are drawn anew each time): its
+        picture is kept and put back while its texts and the background stay the same (it sits
+        outside the axes, where no other moving artist draws)."""
+        key = (id(legend), tuple(text.get_text() for text in legend.get_texts()))
+        if self._legend_picture is not None and self._legend_picture[0] == key:
+            self.canvas.restore_region(self._legend_picture[1])
+            return
+        legend.axes.draw_artist(legend)
+        box = legend.get_window_extent(self.canvas.get_renderer()).padded(2)
+        self._legend_picture = (key, self.canvas.copy_from_bbox(box))
 
     def _lay_out(self) -> None:
         if self._layout_due and self.canvas.width() > 1 and self.canvas.height() > 1:

@@ -131,8 +131,9 @@ class SignatureDock(Dock):
         other = 1 - pick.slot
         if s.matches is not None and s.matches.indices.size and s.slots[other].ready:
             best = int(s.matches.indices[0])
-            curves["best"] = (f"best match: {SLOT_NAMES[other]} vertex {best} "
-                              f"(d = {float(s.matches.distances[0]):.3g})",
+            # its distance is in the Pick dock: a label that changes with every σ step would
+            # have its legend drawn anew each time
+            curves["best"] = (f"best match: {SLOT_NAMES[other]} vertex {best}",
                               s.slots[other].values32[best])
         true = s.true_correspondent()
         if true is not None and s.slots[other].ready:
