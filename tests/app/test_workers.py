@@ -264,3 +264,11 @@ def test_a_terminated_child_leaves_no_temporary_file(qtbot, monkeypatch, tmp_pat
     job.process.join(10)
     assert not job.process.is_alive()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_subprocess_limit_is_the_dense_solvers_limit():
+    """Meshes the dense solver takes are solved in a thread, the others in a child process."""
+    from wksviewer.app import workers
+    from wksviewer.core.eigen import DENSE_LIMIT
+
+    assert workers.SUBPROCESS_MIN_VERTICES == DENSE_LIMIT

@@ -48,9 +48,10 @@ __all__ = ["Job", "JobKind", "ThreadJob", "SpectrumJob", "spectrum_job", "Proces
 log = logging.getLogger(__name__)
 
 #: Meshes with more vertices than this get their spectrum computed in a subprocess.
-SUBPROCESS_MIN_VERTICES: Optional[int] = None  # None: core.eigen.DENSE_LIMIT, read when needed
-# (importing the solvers costs the viewer's start about half a second, and a spectrum read
-# from the cache never needs them)
+#: It is core.eigen.DENSE_LIMIT (tests/app/test_workers.py checks), written out: importing the
+#: solvers for it would cost the window half a second of SciPy and numba it never uses (the
+#: solve runs in the child, a spectrum read from the cache needs neither).
+SUBPROCESS_MIN_VERTICES = 1200
 
 
 class JobKind(enum.Enum):
@@ -436,10 +437,7 @@ class SpectrumJob(Job):
             return "succeeded", cached
         if self._cancel.is_set():
             return "cancelled", None
-        limit = SUBPROCESS_MIN_VERTICES
-        if limit is None:
-            from ..core.eigen import DENSE_LIMIT as limit
-        if mesh.n_vertices > limit:
+        if mesh.n_vertices > SUBPROCESS_MIN_VERTICES:
             self.in_subprocess = True
 
             def started(process):
