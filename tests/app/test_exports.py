@@ -239,7 +239,7 @@ def test_screenshots_at_a_chosen_resolution(picked, qtbot, tmp_path):
 def test_the_cache_dialog_shows_clears_and_caps(make_window, qtbot, tmp_path, monkeypatch):
     from wksviewer.app.cache_dialog import SETTING, CacheDialog, apply_cache_setting
     from wksviewer.core import compute_spectrum
-    from wksviewer.core.cache import LIMIT_ENV, cache_files
+    from wksviewer.core.cache import LIMIT_ENV, cache_files, format_size
     from wksviewer.core.shapes import bumpy_ellipsoid
 
     folder = tmp_path / "spectra"
@@ -262,6 +262,15 @@ def test_the_cache_dialog_shows_clears_and_caps(make_window, qtbot, tmp_path, mo
     dialog.unlimited.setChecked(False)
     assert not dialog.apply_limit() and "'lots' is not a size" in dialog.note.text()
     dialog.limit_edit.setText(str(2 * rows[0][1] + rows[0][1] // 2))
+    asked = []
+    dialog.confirm = lambda question: asked.append(question) or False  # No: nothing changes
+    assert not dialog.apply_limit()
+    assert len(cache_files()) == 3 and window.settings.value(SETTING) is None
+    assert asked == [f"A cap of {format_size(2 * rows[0][1] + rows[0][1] // 2)} removes 1 of "
+                     f"the 3 cached spectra ({format_size(rows[0][1])}) now, the least "
+                     "recently used first; they are computed again when next needed."]
+    assert dialog.note.text() == "The cap was not changed; nothing was removed."
+    dialog.confirm = lambda question: True  # Yes
     assert dialog.apply_limit()
     assert [p for p, _, _ in cache_files()] == [rows[1][0], rows[2][0]]  # the oldest went
     assert "removed 1 least recently used" in dialog.note.text()

@@ -13,10 +13,10 @@ from typing import Optional
 
 from qtpy.QtCore import Qt
 from qtpy.QtWidgets import (QCheckBox, QDialog, QDialogButtonBox, QFormLayout, QHBoxLayout,
-                            QLabel, QLineEdit, QPushButton, QVBoxLayout)
+                            QLabel, QLineEdit, QMessageBox, QPushButton, QVBoxLayout)
 
 from ..core.cache import (DEFAULT_LIMIT, LIMIT_ENV, cache_dir, cache_usage, clear_cache,
-                          format_size, parse_size, prune, size_limit)
+                          format_size, over_cap, parse_size, prune, size_limit)
 
 __all__ = ["CacheDialog", "install_cache_menu", "apply_cache_setting", "set_cache_limit",
            "SETTING"]
@@ -125,6 +125,16 @@ class CacheDialog(QDialog):
             except ValueError as exc:
                 self.note.setText(str(exc))
                 return False
+        doomed = over_cap(cache_dir(), limit)
+        if doomed:
+            held = cache_usage().n_files
+            size = format_size(sum(row[1] for row in doomed))
+            question = (f"A cap of {format_size(limit)} removes {len(doomed)} of the {held} "
+                        f"cached spectra ({size}) now, the least recently used first; they are "
+                        "computed again when next needed.")
+            if not self.confirm(question):
+                self.note.setText("The cap was not changed; nothing was removed.")
+                return False
         removed = set_cache_limit(self.settings, limit)
         self._removed(removed)
         self.refresh()
@@ -134,6 +144,12 @@ class CacheDialog(QDialog):
                           + ".")
         return True
 
+
+    def confirm(self, question: str) -> bool:
+        """Ask before spectra are removed (a cap below what the cache holds)."""
+        answer = QMessageBox.question(self, "Spectrum cache", question + "\n\nSet the cap?",
+                                      QMessageBox.Yes | QMessageBox.No, QMessageBox.No)
+        return answer == QMessageBox.Yes
 
     def _removed(self, paths) -> None:
         if paths and self.on_change is not None:

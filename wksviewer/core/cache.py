@@ -36,7 +36,7 @@ from .files import TEMPORARY_PREFIX, atomic_write
 __all__ = ["cache_dir", "cache_key", "read_spectrum", "write_spectrum", "remove_stale_temporaries",
            "CacheWarning", "CACHE_FORMAT", "STALE_AFTER", "CacheUsage", "cache_usage",
            "cache_files", "is_cache_file", "clear_cache", "prune", "size_limit", "parse_size",
-           "format_size", "prune_after_run", "LIMIT_ENV", "DEFAULT_LIMIT", "EVECS_DTYPE"]
+           "format_size", "prune_after_run", "over_cap", "LIMIT_ENV", "DEFAULT_LIMIT", "EVECS_DTYPE"]
 
 #: Bump when the meaning of a cached file changes (3: float32 eigenvectors).
 CACHE_FORMAT = 3
@@ -287,6 +287,12 @@ def prune(folder=None, limit: Optional[int] = None, keep: Iterable = ()) -> list
     """Remove the least recently used spectra of ``folder`` until the rest take at most
     ``limit`` bytes (None: no cap); the files in ``keep`` (the one just written) stay.
     Returns the paths removed."""
+    return _remove(over_cap(folder, limit, keep))
+
+
+def over_cap(folder=None, limit: Optional[int] = None, keep: Iterable = ()) -> list:
+    """The spectra :func:`prune` would remove for ``limit``: (path, bytes, last use) rows,
+    least recently used first (a caller asks the user before a cap that empties the cache)."""
     if limit is None:
         return []
     rows = cache_files(folder)
@@ -300,7 +306,7 @@ def prune(folder=None, limit: Optional[int] = None, keep: Iterable = ()) -> list
             continue
         victims.append(row)
         total -= row[1]
-    return _remove(victims)
+    return victims
 
 
 def prune_after_run(folder) -> list[Path]:
