@@ -194,3 +194,17 @@ def test_an_interrupted_write_leaves_the_old_file(tmp_path, monkeypatch):
         write_manifest(path, [ManifestRow("b.obj")])
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["manifest.csv"]
+
+
+def test_an_interrupted_batch_output_is_said_to_be_one(tmp_path):
+    # a batch Ctrl-C'd in its first phase leaves a manifest and no grid: opened as a data set it
+    # said only "no mesh files found" (stranger G14)
+    from wksviewer.core.catalog import open_dataset
+
+    write_manifest(tmp_path / "manifest.csv", [ManifestRow("a.obj", status="pending")])
+    with pytest.raises(DatasetError) as caught:
+        open_dataset(tmp_path)
+    assert str(caught.value) == (
+        f"{tmp_path}: a batch output without its grid.npz (the batch stopped before it made "
+        f"the set's grid); run the same 'wksviewer batch ... -o {tmp_path}' again to finish it "
+        "(it resumes)")

@@ -90,6 +90,13 @@ def open_dataset(folder) -> Dataset:
             else:
                 items.append(DatasetItem(row.file, path, row.vertices, row.hash, "ok"))
         return Dataset(folder, tuple(items), grid)
+    if manifest.is_file():
+        # a batch's manifest is written from the first phase on, its grid only once every
+        # spectrum is there: the run stopped before (Ctrl-C), and the grid is what records
+        # where the meshes are
+        raise DatasetError(f"{folder}: a batch output without its {GRID_NAME} (the batch "
+                           f"stopped before it made the set's grid); run the same "
+                           f"'wksviewer batch ... -o {folder}' again to finish it (it resumes)")
     return Dataset(folder, tuple(DatasetItem(e.relative, e.path) for e in find_meshes([folder])))
 
 
