@@ -113,6 +113,52 @@ def test_nothing_is_cut_at_the_usual_window_sizes(full_window, qtbot, size):
     assert not problems, "\n".join(sorted(set(problems)))
 
 
+SMALL_SCREEN_CHILD = """
+import os, sys, tempfile
+from qtpy.QtCore import QSettings, QTimer
+from wksviewer.app.main import make_app
+app = make_app()
+from wksviewer.app.window import MainWindow
+settings = QSettings(os.path.join(tempfile.mkdtemp(), "s.ini"), QSettings.IniFormat)
+window = MainWindow(settings=settings)
+window.show()
+def report():
+    print(window.width(), window.height(), flush=True)
+    app.quit()
+def done():
+    if window.docks_arranged:
+        timer.stop()
+        QTimer.singleShot(1500, report)  # the layout's requests after the arrangement too
+timer = QTimer(); timer.timeout.connect(done); timer.start(100)
+QTimer.singleShot(60000, app.quit)
+app.exec()
+"""
+
+
+def test_on_a_1024_by_768_screen_the_window_fits_it(tmp_path):
+    # the window is made at the screen's size, and the right column's width then pushed it to
+    # 1066 px: 42 px of Steer, Copy and the docks' buttons were off screen (stranger G11). A
+    # screen of that size is a display of its own: a child process on its own Xvfb
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("xvfb-run is not installed")
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[2])  # this checkout's wksviewer
+    environment = dict(os.environ, XDG_CONFIG_HOME=str(tmp_path),
+                       PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
+    environment.pop("DISPLAY", None)
+    run = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", sys.executable, "-c",
+                          SMALL_SCREEN_CHILD], capture_output=True, text=True, timeout=120,
+                         env=environment, cwd=tmp_path)
+    width, height = map(int, run.stdout.split()[-2:])
+    assert width <= 1024 and height <= 768, run.stderr[-2000:]
+
+
 def test_the_layout_is_kept_between_runs_and_restored_from_the_view_menu(make_window, qtbot,
                                                                          tmp_path):
     settings_path = str(tmp_path / "kept.ini")

@@ -248,6 +248,21 @@ class MainWindow(QMainWindow):
         """The docks have their layout (a moment after the window was made)."""
         return self.dock_layout.arranged
 
+    def resizeEvent(self, event):  # noqa: N802 - Qt's name
+        super().resizeEvent(event)
+        # the docks' widths can push a window made at a small screen's size past its edge
+        # (1024 x 768: the window grew to 1066 px, the right column's buttons off screen);
+        # the viewports give way instead. A window the user made that wide is left alone:
+        # this only undoes a growth beyond the screen
+        screen = self.screen()
+        if screen is None or self.isMaximized() or self.isFullScreen():
+            return
+        room = screen.availableGeometry()
+        grown = event.size().width() > event.oldSize().width() > 0 or event.oldSize().width() < 0
+        if grown and self.width() > room.width() >= self.minimumSizeHint().width():
+            QTimer.singleShot(0, lambda: self.resize(min(self.width(), room.width()),
+                                                     self.height()))
+
     def _resize_to_screen(self) -> None:
         """The default size, or less where the screen is smaller (a saved geometry wins later)."""
         width, height = DEFAULT_SIZE
