@@ -463,7 +463,8 @@ def test_the_shift_is_inside_the_spectrum_only_from_interior_min_k(sphere_proble
     stiffness, mass, reference = sphere_problem
     below = fast_module.definite_shift(mass)
     assert fast_module.INTERIOR_MIN_K == 200
-    assert fast_module.krylov_shifts(mass, 199) == ((False, below),)
+    assert fast_module.krylov_shifts(mass, 199) == (
+        (False, below), (True, fast_module.interior_shift(mass, 199)))
     assert fast_module.krylov_shifts(mass, 200) == (
         (True, fast_module.interior_shift(mass, 200)), (False, below))
     evals, _, certificate = fast_lowest(stiffness, mass, 36, return_certificate=True)
@@ -560,3 +561,16 @@ def test_the_iteration_stops_where_the_certificate_would_pass():
     # λ = 30: 1e-7 relative: yes (at the limit), error 9e-13
     assert good.tolist() == [False, True, False, True, True]
     assert not fast_module.would_certify(ritz, residual * 1.01, 1e-7, 1e-9)[4]
+
+
+def test_where_sigma_below_the_spectrum_cannot_certify_sigma_inside_it_does():
+    # the 2562-vertex sphere, k = 15 (16 with the zero mode: its clusters 1 + 3 + 5 + 7 end at
+    # the last): σ below the spectrum converges too slowly for its basis of 100 and the solve
+    # fell back to eigsh; it restarts with σ inside the spectrum and is certified
+    stiffness, mass = operators(*sphere(4))
+    assert stiffness.shape[0] == 2562
+    evals, _, certificate = fast_lowest(stiffness, mass, 16, return_certificate=True)
+    assert certificate.restart is not None and "no certificate within" in certificate.restart
+    assert certificate.shift == fast_module.interior_shift(mass, 16)
+    reference, _ = eigsh_lowest(stiffness, mass, 16)
+    assert relative_difference(evals, reference).max() < 1e-8

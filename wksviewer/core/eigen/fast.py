@@ -136,7 +136,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     # refinement of its lowest pairs (at 150k vertices, before the refinement: 3 of 9 meshes,
     # the zero mode at residuals 1.6e-6 to 4e-6 where the estimates said 1e-8), again from the
     # start with σ below the spectrum, the solver's old way
-    for interior, shift in krylov_shifts(mass, k):
+    shifts = krylov_shifts(mass, k)
+    for attempt, (interior, shift) in enumerate(shifts):
+        final = attempt == len(shifts) - 1  # a basis that cannot be certified is an error
         log.debug("fast_lowest: n = %d, k = %d, block %d, σ = %.6g (%s), usual basis %d",
                   n, k, b, shift, "inside the spectrum" if interior else "below the spectrum",
                   expected)
@@ -251,7 +253,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                                          lambda message: progress(shown, message),
                                          refine_pairs if interior else None)
                         if isinstance(result, str):
-                            if interior:
+                            if interior and not final:
                                 raise _Restart(f"{result}, basis {m}")
                             failures.append(result)
                             # the estimate was optimistic: ask it for more and keep building
@@ -292,7 +294,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                     reason = (f"no certificate within a Krylov basis of {m} vectors "
                               f"({min(converged, k)} of {k} eigenpairs converged")
                     reason += f"; {failures[-1]})" if failures else ")"
-                    if interior:
+                    if not final:
                         raise _Restart(reason)
                     raise CertificationError(reason)
                 last = Q.shape[1]
@@ -303,15 +305,16 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         except _Restart as reason:
             V = T = factorization = shifted = None  # (the next basis must not coexist with it)
             restart = str(reason)
-            log.info("fast_lowest: n = %d, k = %d: the Krylov basis of σ = %.6g inside the "
-                     "spectrum could not be certified (%s); restarting with σ below the "
-                     "spectrum", n, k, shift, restart)
-            progress(shown, f"restarting with σ below the spectrum ({restart})")
-    raise AssertionError("unreachable: the definite shift raises or returns")
+            where = "below" if interior else "inside"
+            log.info("fast_lowest: n = %d, k = %d: the Krylov basis of σ = %.6g could not be "
+                     "certified (%s); restarting with σ %s the spectrum", n, k, shift, restart,
+                     where)
+            progress(shown, f"restarting with σ {where} the spectrum ({restart})")
+    raise AssertionError("unreachable: the last shift raises or returns")
 
 
 class _Restart(Exception):
-    """The Krylov basis of the interior shift cannot be certified: start again below 0."""
+    """The Krylov basis of this shift cannot be certified: start again with the next."""
 
 
 #: σ of the Krylov operator ``(L − σM)⁻¹M`` as a share of Weyl's estimate of λ_k,
@@ -336,11 +339,14 @@ INTERIOR_MIN_K = 200
 
 def krylov_shifts(mass: np.ndarray, k: int) -> tuple:
     """The shifts :func:`fast_lowest` tries in turn, as ``(inside the spectrum, σ)``: σ inside
-    from :data:`INTERIOR_MIN_K` eigenpairs on (then below it if that basis cannot be
-    certified), below it otherwise."""
+    from :data:`INTERIOR_MIN_K` eigenpairs on, then below it if that basis cannot be
+    certified; below it for fewer, then inside it."""
     below = (False, definite_shift(mass))
     if k < INTERIOR_MIN_K:
-        return (below,)
+        # and inside it where that basis cannot be certified: on a small mesh with large
+        # clusters (the 2562-vertex sphere, k = 15, its 7-fold λ at the end) σ below the
+        # spectrum converges too slowly for its basis, σ inside it in time
+        return (below, (True, interior_shift(mass, k)))
     return ((True, interior_shift(mass, k)), below)
 
 
