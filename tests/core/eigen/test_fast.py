@@ -281,8 +281,13 @@ def test_limited_to_one_thread_it_solves_in_one(sphere_problem, monkeypatch):
     with threadpool_limits(1):
         evals, evecs = fast_lowest(stiffness, mass, 30)
     assert relative_difference(evals, reference[:30]).max() < 1e-8
+    # and with two it uses them (the sphere's factor splits). Said to the solver, not set in
+    # BLAS: threadpoolctl's limits are process-wide, and a thread of an earlier test still
+    # inside a limit of its own can leave the count at one after the limit above ends (seen
+    # twice in full CI runs: "DID NOT RAISE"; see the lead's note on serial_blas)
+    monkeypatch.setattr(fast_module, "blas_threads", lambda: 2)
     with pytest.raises(AssertionError, match="second thread"):
-        fast_lowest(stiffness, mass, 30)  # (the sphere's factor splits: two threads it is)
+        fast_lowest(stiffness, mass, 30)
 
 
 def test_uncertified_result_raises(sphere_problem):
