@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
+from matplotlib.font_manager import FontProperties
 
 from ...core.descriptors import DESCRIPTOR_NAMES
 
@@ -86,6 +87,7 @@ class SignatureArtists:
         self._legend_labels = None
         self._legend_handles = ()
         self._legend_columns = 3
+        self._fits: dict = {}  # (label lengths, figure width) → columns that fit
 
     def update(self, axis: Optional[np.ndarray], kind: str, curves: dict, band=None,
                marker: Optional[float] = None, log_y: bool = False,
@@ -216,14 +218,20 @@ class SignatureArtists:
         width less its margins: a narrow dock puts the legend on more rows instead of
         printing its entries over each other (and squeezing the axes to make room)."""
         figure = self.ax.figure
+        # one measurement per length of labels and width: picks one after the other change
+        # the vertex numbers in the labels, rarely their lengths (a fit costs ~1.7 ms)
+        key = (tuple(len(label) for label in labels), round(figure.bbox.width))
+        if key not in self._fits:
+            self._fits[key] = self._measure_columns(labels)
+        return self._fits[key]
+
+    def _measure_columns(self, labels) -> int:
+        figure = self.ax.figure
         renderer = figure.canvas.get_renderer()
         available = 0.86 * figure.bbox.width
-        style = {k: v for k, v in LEGEND_STYLE.items() if k in ("fontsize",)}
-        sizes = []
-        for label in labels:
-            text = figure.text(0, 0, label, **style)
-            sizes.append(text.get_window_extent(renderer).width)
-            text.remove()
+        font = FontProperties(size=LEGEND_STYLE["fontsize"])
+        sizes = [renderer.get_text_width_height_descent(label, font, ismath=False)[0]
+                 for label in labels]
         points = figure.dpi / 72.0
         unit = LEGEND_STYLE["fontsize"] * points  # legend spacings are in font sizes
         entry = (LEGEND_STYLE["handlelength"] + 0.8) * unit  # the line sample and its gap
