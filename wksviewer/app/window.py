@@ -258,7 +258,7 @@ class MainWindow(QMainWindow):
         if screen is None or self.isMaximized() or self.isFullScreen():
             return
         room = screen.availableGeometry()
-        grown = event.size().width() > event.oldSize().width() > 0 or event.oldSize().width() < 0
+        grown = event.size().width() > event.oldSize().width()  # (-1 before the first size)
         if grown and self.width() > room.width() >= self.minimumSizeHint().width():
             QTimer.singleShot(0, lambda: self.resize(min(self.width(), room.width()),
                                                      self.height()))

@@ -365,12 +365,16 @@ class PerturbDock(Dock):
         self.rate_label.setText("<b>Hit rate</b>: measured once B's spectrum is there")
         job = self.host.start_spectrum(1)
         if job is not None:  # a comparison cannot go on without B's spectrum
-            job.cancelled.connect(lambda: self._no_spectrum("its computation was cancelled"))
-            job.failed.connect(lambda _message: self._no_spectrum("its computation failed"))
+            job.cancelled.connect(lambda: self._no_spectrum("cancelled",
+                                                            "its computation was cancelled"))
+            job.failed.connect(lambda _message: self._no_spectrum("the spectrum failed",
+                                                                  "its computation failed"))
         self._refresh()
 
-    def _no_spectrum(self, why: str) -> None:
-        self._stop_sweep("cancelled" if "cancelled" in why else "the spectrum failed")
+    def _no_spectrum(self, stopped: str, why: str) -> None:
+        """B's spectrum will not come: a comparison stops (``stopped`` says why), and the rate
+        line says B has none (``why``)."""
+        self._stop_sweep(stopped)
         if self.lab.hit_rate_inputs() is None:
             self.rate_label.setText(f"<b>Hit rate</b>: none, B has no spectrum ({why})")
 
