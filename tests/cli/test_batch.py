@@ -114,15 +114,22 @@ def test_batch_on_a_local_cluster(dataset, tmp_path, capsys):
     assert not [p for p in out.rglob("*") if p.name.startswith(".tmp-")]
 
 
-def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
+def _batch_with_one_bad(tmp_path, capsys, count: int, name: str, text: str, *options):
+    """A set of ``count`` good meshes and the file ``name`` holding ``text``, batched into
+    tmp_path/out: (exit code, stderr, folder, good paths, bad path, output folder)."""
     folder = tmp_path / "set"
-    paths = _write_set(folder, 3)
-    bad = folder / "broken.obj"
-    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+    paths = _write_set(folder, count)
+    bad = folder / name
+    bad.write_text(text)
     out = tmp_path / "out"
-    code = main(["batch", str(folder), "-o", str(out), "--workers", "1", "--threads-per-worker",
-                 "2"] + OPTIONS)
-    err = capsys.readouterr().err
+    code = main(["batch", str(folder), "-o", str(out), "--workers", "1", *options] + OPTIONS)
+    return code, capsys.readouterr().err, folder, paths, bad, out
+
+
+def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
+    code, err, folder, paths, bad, out = _batch_with_one_bad(
+        tmp_path, capsys, 3, "broken.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+        "--threads-per-worker", "2")
     assert code == 1
     message = f"{bad}: line 4: vertex index 9, but the file has 3 vertices (OBJ counts from 1)"
     assert f"wksviewer: error: {message}" in err
@@ -138,13 +145,8 @@ def test_a_bad_mesh_is_one_failed_row_and_exit_1(tmp_path, capsys):
 def test_a_mesh_whose_spectrum_has_no_range_is_one_failed_row(tmp_path, capsys):
     # a single triangle has one distinct eigenvalue: no energy grid includes it, so it fails
     # alone instead of the set's grid failing for everyone (a traceback before)
-    folder = tmp_path / "set"
-    paths = _write_set(folder, 2)
-    triangle = folder / "triangle.obj"
-    triangle.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    out = tmp_path / "out"
-    code = main(["batch", str(folder), "-o", str(out), "--workers", "1"] + OPTIONS)
-    err = capsys.readouterr().err
+    code, err, folder, paths, triangle, out = _batch_with_one_bad(
+        tmp_path, capsys, 2, "triangle.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     assert code == 1 and "Traceback" not in err
     assert f"wksviewer: error: {triangle}: the spectrum has only one distinct non-zero" in err
     manifest = read_manifest(out / "manifest.csv")
