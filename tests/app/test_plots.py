@@ -56,10 +56,10 @@ def test_a_narrow_signature_figure_puts_its_legend_on_more_rows():
 
     axis = np.linspace(2, 8, 100)
     curves = {"pick": ("picked: A vertex 3869", np.exp(-(axis - 4) ** 2)),
-              "best": ("best match: B vertex 4167 (d = 0.105)", np.exp(-(axis - 4) ** 2)),
+              "best": ("best match: B vertex 4167", np.exp(-(axis - 4) ** 2)),
               "true": ("true correspondent: B vertex 3869 (rank 155)", np.exp(-(axis - 4) ** 2))}
     columns = {}
-    for width in (12.0, 6.0, 3.2):
+    for width in (12.0, 6.86, 6.0, 3.2):  # (6.86: the dock at 1024 x 700, as the stranger saw it)
         figure = Figure(figsize=(width, 2.6), dpi=100, layout="constrained")
         FigureCanvasAgg(figure)
         ax = figure.add_subplot()
@@ -77,4 +77,4 @@ def test_a_narrow_signature_figure_puts_its_legend_on_more_rows():
         assert ax.get_window_extent(renderer).width >= 0.6 * figure.bbox.width, width
         if width >= 6.0:  # (at 320 px the x label alone is wider than the figure)
             assert _inside(figure, ax.xaxis.label)
-    assert columns[12.0] == 3 and columns[6.0] < 3 and columns[3.2] == 1
+    assert columns[12.0] == 3 and columns[6.86] < 3 and columns[6.0] < 3 and columns[3.2] == 1

@@ -214,8 +214,8 @@ class SignatureArtists:
         return self._legend_columns != before
 
     def _columns_that_fit(self, labels) -> int:
-        """The most columns (3, 2, 1) whose widest entries, side by side, fit the figure's
-        width less its margins: a narrow dock puts the legend on more rows instead of
+        """The most columns (3, 2, 1) whose widest entries, side by side, fit the axes' likely
+        width: a narrow dock puts the legend on more rows instead of
         printing its entries over each other (and squeezing the axes to make room)."""
         figure = self.ax.figure
         # one measurement per length of labels and width: picks one after the other change
@@ -228,7 +228,10 @@ class SignatureArtists:
     def _measure_columns(self, labels) -> int:
         figure = self.ax.figure
         renderer = figure.canvas.get_renderer()
-        available = 0.86 * figure.bbox.width
+        # the legend spans the axes (mode "expand"), which get what the y label and its ticks
+        # leave of the figure; a fit counted on more room left the widest entries overlapping
+        # at the edge, and the layout then squeezed the axes to make room for them
+        available = 0.75 * figure.bbox.width
         font = FontProperties(size=LEGEND_STYLE["fontsize"])
         sizes = [renderer.get_text_width_height_descent(label, font, ismath=False)[0]
                  for label in labels]
@@ -239,7 +242,7 @@ class SignatureArtists:
             rows = [sizes[i::columns] for i in range(columns)]
             widest = [max(r) for r in rows if r]
             need = sum(w + entry for w in widest) + (len(widest) - 1) * \
-                LEGEND_STYLE["columnspacing"] * unit
+                LEGEND_STYLE["columnspacing"] * unit + 0.8 * unit  # (its border pad)
             if need <= available:
                 return columns
         return 1
