@@ -3,9 +3,10 @@ the real window (under Xvfb, Mesa llvmpipe), with the stages in between (issue 1
 
 Per action and mesh pair it prints: the session update (ms), the renders it caused — counted
 per viewport of the main view (A, B) and of the Fields dock's view — and their time, the
-matplotlib redraws (count, time), and event → last frame presented (the end of the last turn of
-the event loop that painted a view or a plot: Qt composes the window and hands it to the
-display in that turn). Actions:
+matplotlib redraws (count, time), and event → last frame presented: the end of the last turn of
+the event loop that painted a widget of the window (Qt hands the window's changed parts to the
+display in that turn) or rendered a view (a view with a native window of its own is on screen
+when VTK has swapped its buffers). Actions:
 
 * ``pick``: a left click (VTK press + release at a vertex of A) → both meshes recolored,
   lines, docks;
@@ -68,17 +69,22 @@ class Probe:
 
     def __init__(self, window):
         from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
-        from pyvistaqt import QtInteractor
+
+        from wksviewer.app.scene.viewer import Viewports
 
         self.events = []  # (kind, name, start, end)
         self._open = {}
         self.views = []
-        for view in window.findChildren(QtInteractor):
+        for view in window.findChildren(Viewports):
             name = "main" if view is window.viewports else "fields"
             self.views.append((name, view))
             render_window = view.ren_win
             render_window.AddObserver("StartEvent", lambda *_, n=name: self._start(("win", n)))
             render_window.AddObserver("EndEvent", lambda *_, n=name: self._end(("win", n)))
+            # a view in a window of its own (a native child window) is on screen when its
+            # render has swapped buffers; one drawn into a framebuffer object (a
+            # QOpenGLWidget) is on screen when Qt composes the window, a paint below
+            render_window.AddObserver("EndEvent", lambda *_: setattr(self, "painting", True))
             for index, renderer in enumerate(view.renderers[:2]):
                 key = ("vp", f"{name}-{'AB'[index]}")
                 renderer.AddObserver("StartEvent", lambda *_, k=key: self._start(k))
@@ -115,15 +121,17 @@ class Probe:
 
         self._resizes = Resizes()
         window.viewports.installEventFilter(self._resizes)
-        # a paint of a view or a plot: the turn of the event loop that painted them ends with
-        # the window composed and handed to the display (a frame presented)
-        painted = {id(view) for _, view in self.views}
-        painted |= {id(canvas) for canvas in window.findChildren(FigureCanvasQTAgg)}
+        # a paint of any widget of the window (a view, a plot, a dock's text): the turn of
+        # the event loop that painted it ends with the window composed and handed to the
+        # display (a frame presented). Not a line edit's: its cursor blinks on its own.
+        from qtpy.QtWidgets import QLineEdit
+
         self.painting = False
 
         class Paints(QObject):
             def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
-                if event.type() == QEvent.Paint and id(watched) in painted:
+                if event.type() == QEvent.Paint and not isinstance(watched, QLineEdit) \
+                        and getattr(watched, "window", lambda: None)() is window:
                     probe.painting = True
                 return False
 

@@ -1,7 +1,7 @@
 """Fixtures for the app tests: real windows on a virtual X display (pytest-xvfb starts Xvfb;
 ``QT_QPA_PLATFORM=offscreen`` does not work for VTK's OpenGL widget), small meshes in tmp
 files, and a fixture that closes every window and plotter after each test and checks that
-none is left behind (the pyvistaqt way)."""
+none is left behind."""
 
 from __future__ import annotations
 

@@ -21,6 +21,7 @@ from ._vtk import vtk, vtk_to_numpy
 from ..core.files import OutputError, atomic_write, check_output
 from .exports import (EXPORTS, ExportUnavailable, check_export_path, export_table,
                       session_inputs, unavailable_reason, write_colored_ply, write_table)
+from .scene.render_widget import RenderWidget
 from .scene.viewer import SURFACE_COLOR
 from .session import SLOT_NAMES
 from .workers import ThreadJob
@@ -91,16 +92,29 @@ def _paint_lines(image: QImage, scene, scale: int) -> None:
     painter.end()
 
 
-def _render_window_image(scene, scale: int) -> QImage:
-    """The render window rendered at ``scale`` times its size, as on screen: in tiles by VTK
-    (the lines across the viewports hidden there, painted afterwards at that scale)."""
-    scene.render()
+def _grab(render_window, scale: int):
+    """VTK's picture of ``render_window`` at ``scale`` times its size (rendered again, in
+    tiles when larger than the window)."""
     grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(scene.plotter.ren_win)
+    grab.SetInput(render_window)
     grab.SetScale(int(scale), int(scale))
     grab.SetInputBufferTypeToRGB()
     grab.ReadFrontBufferOff()
     grab.ShouldRerenderOn()
+    return grab
+
+
+def _rgb_image(output) -> QImage:
+    width, height, _ = output.GetDimensions()
+    pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
+    return _qimage(np.ascontiguousarray(pixels[::-1, :, :3]))
+
+
+def _render_window_image(scene, scale: int) -> QImage:
+    """The render window rendered at ``scale`` times its size, as on screen: in tiles by VTK
+    (the lines across the viewports hidden there, painted afterwards at that scale)."""
+    scene.render()
+    grab = _grab(scene.plotter.ren_win, scale)
     hidden = _line_sets(scene) if scale > 1 else []
     opacities = [lines.actor.GetProperty().GetOpacity() for lines in hidden]
     caption = scene.scalar_title.GetTextProperty()
@@ -113,11 +127,8 @@ def _render_window_image(scene, scale: int) -> QImage:
         for lines, opacity in zip(hidden, opacities):
             lines.actor.GetProperty().SetOpacity(opacity)
         caption.Modified()
-    output = grab.GetOutput()
-    width, height, _ = output.GetDimensions()
-    pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
+    image = _rgb_image(grab.GetOutput())
     scene.render()  # back to the window's own size for the screen (and the lines' 1× ends)
-    image = _qimage(np.ascontiguousarray(pixels[::-1, :, :3]))
     if hidden:
         _paint_lines(image, scene, scale)
     return image
@@ -143,20 +154,27 @@ def _qimage(pixels: np.ndarray) -> QImage:
 
 def window_image(window, scale: int = 1) -> QImage:
     """The whole window at ``scale`` times its size: Qt paints the widgets at that scale (text
-    and lines stay sharp), the viewports are rendered again at it and painted in."""
-    scene, viewports = window.scene, window.viewports
-    rendered = _render_window_image(scene, scale)
+    and lines stay sharp), every view on screen (the main one, the Fields dock's) is rendered
+    again at it by VTK and painted in (Qt cannot paint a native window's picture)."""
+    views = [(window.viewports, _render_window_image(window.scene, scale))]
+    for view in window.findChildren(RenderWidget):
+        if view is not window.viewports and view.isVisible() and view.window() is window:
+            grab = _grab(view.ren_win, scale)
+            grab.Update()
+            views.append((view, _rgb_image(grab.GetOutput())))
+            view.render()  # back to its own size on screen
     ratio = float(scale)
     pixmap = QPixmap(int(window.width() * ratio), int(window.height() * ratio))
     pixmap.setDevicePixelRatio(ratio)
     pixmap.fill()
     window.render(pixmap)
     image = pixmap.toImage()
-    # the 3D part in device pixels, where the rendering has exactly that size
+    # the 3D parts in device pixels, where the rendering has exactly that size
     image.setDevicePixelRatio(1.0)
-    origin = viewports.mapTo(window, QPoint(0, 0))
     painter = QPainter(image)
-    painter.drawImage(int(origin.x() * ratio), int(origin.y() * ratio), rendered)
+    for view, rendered in views:
+        origin = view.mapTo(window, QPoint(0, 0))
+        painter.drawImage(int(origin.x() * ratio), int(origin.y() * ratio), rendered)
     painter.end()
     return image
 

@@ -81,7 +81,8 @@ def test_hks_is_drawn_against_log_time(window, qtbot, shapes):
 
 def test_the_legend_is_drawn_anew_only_when_its_texts_change(window, qtbot):
     """Its picture is put back over the kept background while the texts stay; what is on the
-    canvas is then what a full draw gives, pixel for pixel."""
+    canvas is then what a full draw gives, pixel for pixel. The texts name the curves, not
+    their vertices, so a pick elsewhere on the same mesh keeps them."""
     plot = dock(window, "teaching-signature").plot
     session = window.session
     session.set_pick(0, 5)
@@ -100,6 +101,11 @@ def test_the_legend_is_drawn_anew_only_when_its_texts_change(window, qtbot):
     assert drawn == [1]
     np.testing.assert_array_equal(np.asarray(plot.canvas.buffer_rgba()), kept)
     blits = plot.draws["blit"]
-    session.set_pick(0, 9)  # new labels
+    session.set_pick(0, 9)  # another vertex of A: the same labels, the picture kept
     qtbot.waitUntil(lambda: plot.draws["blit"] > blits)
-    assert "vertex 9" in legend.get_texts()[0].get_text() and len(drawn) == 2
+    assert len(drawn) == 1
+    blits = plot.draws["blit"]
+    session.set_pick(1, 9)  # a pick on B: new labels
+    qtbot.waitUntil(lambda: plot.draws["blit"] > blits)
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert texts[0] == "the pick (on B)" and "(on A)" in texts[1] and len(drawn) == 2

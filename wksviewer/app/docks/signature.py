@@ -126,22 +126,20 @@ class SignatureDock(Dock):
             self.plot.draw_curves(d.axis, d.kind, {},
                                   message="Click a vertex to see its signature.")
             return
-        curves = {"pick": (f"picked: {SLOT_NAMES[pick.slot]} vertex {pick.vertex}",
+        # The labels name the curves, not their vertices: the numbers (vertex, rank, distance)
+        # are in the Pick dock. Labels that changed with every pick or σ step had the legend
+        # drawn anew each time, 25 ms of text on a 2×10k pick's 110 (issue 13).
+        curves = {"pick": (f"the pick (on {SLOT_NAMES[pick.slot]})",
                            s.slots[pick.slot].values32[pick.vertex])}
         other = 1 - pick.slot
         if s.matches is not None and s.matches.indices.size and s.slots[other].ready:
             best = int(s.matches.indices[0])
-            # its distance is in the Pick dock: a label that changes with every σ step would
-            # have its legend drawn anew each time
-            curves["best"] = (f"best match: {SLOT_NAMES[other]} vertex {best}",
+            curves["best"] = (f"its best match (on {SLOT_NAMES[other]})",
                               s.slots[other].values32[best])
         true = s.true_correspondent()
         if true is not None and s.slots[other].ready:
-            rank = s.rank_of(true)
-            text = f"true correspondent: {SLOT_NAMES[other]} vertex {true}"
-            if rank is not None:
-                text += f" (rank {rank + 1})"
-            curves["true"] = (text, s.slots[other].values32[true])
+            curves["true"] = (f"its true correspondent (on {SLOT_NAMES[other]})",
+                              s.slots[other].values32[true])
         start, stop = s.band_columns
         band = (float(d.axis[start]), float(d.axis[stop - 1]))
         column = s.field_column

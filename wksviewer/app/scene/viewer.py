@@ -15,12 +15,12 @@ from typing import Callable, Optional
 
 import numpy as np
 import pyvista as pv
-from pyvistaqt import QtInteractor
 from qtpy.QtCore import QTimer
 
 from .._vtk import vtk
 from ..soon import Soon
 from .lines import CrossLines, world_to_display
+from .render_widget import RenderWidget
 
 __all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
            "world_to_display", "distance_range", "SURFACE_COLOR", "BACKGROUND", "AMBIENT"]
@@ -106,8 +106,8 @@ def distance_range(distances, log_scale: bool = True) -> tuple[float, float]:
     return low, high
 
 
-class Viewports(QtInteractor):
-    """A pyvistaqt render widget with two viewports side by side (A left, B right); files
+class Viewports(RenderWidget):
+    """A render widget (a native window VTK draws in, :mod:`.render_widget`) with two viewports side by side (A left, B right); files
     dropped on its left half go to A, on its right half to B (when ``on_drop`` is given).
 
     :meth:`request_render` asks for a frame: however many times it is called, the window is
@@ -117,8 +117,9 @@ class Viewports(QtInteractor):
     """
 
     def __init__(self, parent=None, on_drop=None, multi_samples: Optional[int] = None):
-        kwargs = {} if multi_samples is None else {"multi_samples": multi_samples}
-        super().__init__(parent, shape=(1, 2), border=False, auto_update=False, **kwargs)
+        if multi_samples is None:
+            multi_samples = pv.global_theme.multi_samples
+        super().__init__(parent, multi_samples=multi_samples, shape=(1, 2), border=False)
         self.on_drop = on_drop
         self.setAcceptDrops(on_drop is not None)
         self._frame = Soon(self.render_now, self)
@@ -309,9 +310,13 @@ class Scene(PairView):
         self.scalar_range = (1.0, 2.0)
         self.match_range = (0.0, 1.0)
         self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
+        #: The cameras are where :meth:`reset_view` put them (no rotation, zoom or pan since):
+        #: a resized view is then fitted again, so the meshes keep filling it
+        self.camera_fitted = False
         self._build_markers()
         self._build_overlay()
         self._install_picking()
+        self._follow_resizes()
         self.set_linked(True)
 
     # ------------------------------------------------------------------ building
@@ -399,6 +404,23 @@ class Scene(PairView):
         style = interactor.GetInteractorStyle()
         style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
         style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
+
+    def _follow_resizes(self) -> None:
+        iren = getattr(self.plotter, "iren", None)
+        if iren is None or iren.interactor is None:
+            return  # an off-screen plotter keeps its size
+        style = iren.interactor.GetInteractorStyle()
+        if style is not None:
+            style.AddObserver("StartInteractionEvent", self._camera_moved)
+        # the render widget tells its interactor of every new size
+        iren.interactor.AddObserver("ConfigureEvent", self._resized)
+
+    def _camera_moved(self, *_) -> None:
+        self.camera_fitted = False
+
+    def _resized(self, *_) -> None:
+        if self.camera_fitted:
+            self.reset_view()
 
     # ------------------------------------------------------------------ picking
 
@@ -592,6 +614,7 @@ class Scene(PairView):
                 if self.meshes[slot] is not None:
                     renderer.ResetCamera(self.bounds(slot))
                     self._fit(renderer, [self.meshes[slot]])
+        self.camera_fitted = self.bounds() is not None
         self.request_render()
 
     @staticmethod
