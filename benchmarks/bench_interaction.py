@@ -247,6 +247,19 @@ def _click(window, slot, vertex):
     interactor.InvokeEvent("LeftButtonReleaseEvent")
 
 
+def _kernels_loaded(window) -> None:
+    """Wait for the distance kernels (numba), which the window loads in a thread a second
+    after the first distances (numpy computes them until then): the timed picks are those of
+    a window that has them, not one that is importing numba (the GIL held for half a second,
+    once per run of the app; the first click is ``bench_first_click.py``'s)."""
+    load = getattr(window, "_load_kernels", None)
+    if load is not None:
+        load()
+        loader = getattr(window, "kernels_loader", None)
+        if loader is not None:
+            loader.join()
+
+
 def _facing_vertices(window, slot, count):
     import numpy as np
 
@@ -293,6 +306,17 @@ def _drag(app, probe, window, slider, values, attribute):
             "last_drawn_is_last": _same(shown_last, expected) and _same(final, expected),
             "release_to_frame_ms": 1e3 * (t_last - t_release),
             "drag_s": t_release - t0}
+
+
+def _sweep(low: int, high: int, steps: int, last: int) -> list:
+    """An integer slider dragged back and forth between ``low`` and ``high``, one step per
+    event: a new value every event, more than any machine draws, so the updates drawn per
+    second measure the app, not the drag (a slow sine over the range gave ten new values a
+    second, the figure's ceiling). The last value is ``last``."""
+    period = 2 * (high - low)
+    values = [low + min(i % period, period - i % period) for i in range(steps)]
+    values[-1] = last
+    return values
 
 
 def _value(session, attribute):
@@ -388,19 +412,20 @@ def measure(args) -> dict:
             box = []
             _timed_session(session, "set_pick", box)
             picks = []
-            for vertex in _facing_vertices(window, 0, args.repeat):
+            for i, vertex in enumerate(_facing_vertices(window, 0, args.repeat)):
                 box.clear()
                 t0 = time.perf_counter()
                 _click(window, 0, vertex)
                 t_last = _settle(app, probe, window=window)
                 picks.append(_stage_row(probe, t0, box[0] if box else None, t_last))
+                if i == 0:
+                    _kernels_loaded(window)
             row["pick"] = picks
         # ---- a σ drag and a band drag
         if "sigma" in args.actions:
             slider = _steer(window, "sigma_slider")
             steps = int(args.drag_seconds * 1000 / STEP_MS)
-            values = [int(v) for v in np.round(7 + 5 * np.sin(np.linspace(0, 3 * np.pi, steps)))]
-            values[-1] = 9
+            values = _sweep(2, 16, steps, last=9)
             row["sigma"] = _drag(app, probe, window, slider, values, "sigma")
             # the same drag again with the session's cache of descriptors computed before
             # (where the tree has one) holding only the newest set: every step computes
