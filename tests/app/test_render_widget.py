@@ -1,0 +1,145 @@
+"""The views in native windows (app/scene/render_widget.py): a window holding them is a raster
+window (no OpenGL composition of the whole window on every update), the main view keeps its
+meshes fitted through resizes until the user moves the camera, a window screenshot has every
+view in it, and a process whose X server is gone before it ends still exits with 0."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from .conftest import dock  # noqa: E402
+
+pytestmark = pytest.mark.gui
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_no_widget_of_the_window_is_an_opengl_widget(window):
+    """One QOpenGLWidget in a window makes Qt compose the whole window with OpenGL on every
+    update (on llvmpipe, 1600×1000: as long as a frame, for a label's new text)."""
+    from qtpy.QtCore import Qt
+    from qtpy.QtOpenGLWidgets import QOpenGLWidget
+
+    from wksviewer.app.scene.render_widget import RenderWidget
+
+    assert window.findChildren(QOpenGLWidget) == []
+    views = window.findChildren(RenderWidget)
+    assert window.viewports in views and dock(window, "teaching-fields").view.plotter in views
+    for view in views:
+        assert view.testAttribute(Qt.WA_PaintOnScreen)
+        assert view.ren_win.GetGenericWindowId() is not None
+
+
+def _extent(window) -> np.ndarray:
+    """The meshes' extent on screen, as a share of their viewport (x, y)."""
+    from wksviewer.app.scene.lines import world_to_display
+
+    scene = window.scene
+    renderer = scene.renderers[0]
+    points = np.vstack([m.vertices for m in scene.meshes if m is not None])
+    xy = world_to_display(renderer, points)
+    x0, y0, x1, y1 = renderer.GetViewport()
+    width, height = renderer.GetRenderWindow().GetSize()
+    return (xy.max(axis=0) - xy.min(axis=0)) / np.array([(x1 - x0) * width, (y1 - y0) * height])
+
+
+def test_a_resize_fits_the_meshes_again_until_the_camera_is_moved(window, qtbot):
+    scene = window.scene
+    scene.reset_view()
+    qtbot.wait(50)
+    fitted = _extent(window)
+    assert scene.camera_fitted and fitted.max() > 0.5
+    window.resize(700, 640)  # a much narrower view: the same fit would cut the meshes off
+    qtbot.waitUntil(lambda: window.viewports.ren_win.GetSize()[0] < 500, timeout=3000)
+    qtbot.wait(50)
+    narrow = _extent(window)
+    assert narrow.max() <= 1.0, narrow  # nothing cut off at the sides
+    assert narrow.max() > 0.5  # and still filling the view
+    # the user zooms: from now on the camera is theirs, a resize leaves it where it is
+    window.viewports.iren.interactor.GetInteractorStyle().InvokeEvent("StartInteractionEvent")
+    assert not scene.camera_fitted
+    camera = scene.renderers[0].GetActiveCamera()
+    before = (camera.GetPosition(), camera.GetParallelScale(), camera.GetViewAngle())
+    window.resize(1100, 640)
+    qtbot.waitUntil(lambda: window.viewports.ren_win.GetSize()[0] > 500, timeout=3000)
+    qtbot.wait(50)
+    assert (camera.GetPosition(), camera.GetParallelScale(), camera.GetViewAngle()) == before
+    scene.reset_view()
+    assert scene.camera_fitted
+
+
+def test_a_window_screenshot_has_the_fields_view_in_it(window, qtbot, tmp_path):
+    """Qt cannot paint a native window's picture: the screenshot paints each view in."""
+    from qtpy.QtGui import QImage
+
+    fields = dock(window, "teaching-fields")
+    fields.raise_()
+    window.session.set_pick(0, 5)
+    qtbot.waitUntil(lambda: fields.view.plotter.isVisible(), timeout=3000)
+    qtbot.wait(100)
+    path = tmp_path / "window.png"
+    assert window.save_screenshot(str(path)), window.last_error
+    image = QImage(str(path))
+    view = fields.view.plotter
+    own = np.asarray(view.screenshot(None, return_img=True))[..., :3]
+    origin = view.mapTo(window, view.rect().topLeft())
+    height, width = own.shape[:2]
+    shot = np.array([[image.pixelColor(origin.x() + x, origin.y() + y).getRgb()[:3]
+                      for x in range(0, width, 7)] for y in range(0, height, 7)])
+    assert np.abs(shot.astype(int) - own[::7, ::7].astype(int)).mean() < 3
+
+
+CHILD = """
+import sys, time
+sys.path.insert(0, {root!r})
+from qtpy.QtWidgets import QApplication
+app = QApplication(sys.argv[:1])
+from wksviewer.app.window import MainWindow
+window = MainWindow()
+window.show()
+for _ in range(30):
+    app.processEvents()
+    time.sleep(0.01)
+window.close()
+for _ in range(10):
+    app.processEvents()
+print("closed", flush=True)
+sys.stdin.readline()  # the X server is gone now
+"""
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="needs Xvfb")
+def test_the_app_exits_with_0_when_its_x_server_went_first(tmp_path):
+    """pytest-xvfb stops its X server before the test process ends: VTK's connection to it
+    must not be closed then (Xlib would end the process with status 1, failing the run)."""
+    number = 90 + os.getpid() % 50
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24",
+                               "-nolisten", "tcp"], stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(100):
+            if Path(f"/tmp/.X11-unix/X{number}").exists():
+                break
+            time.sleep(0.05)
+        env = dict(os.environ, DISPLAY=f":{number}", WKSVIEWER_CACHE_DIR=str(tmp_path),
+                   XDG_CONFIG_HOME=str(tmp_path))
+        child = subprocess.Popen([sys.executable, "-c", textwrap.dedent(CHILD.format(
+            root=str(ROOT)))], env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True)
+        assert child.stdout.readline().strip() == "closed"
+    finally:
+        server.terminate()
+        server.wait(10)
+    _, err = child.communicate("\n", timeout=60)
+    assert child.returncode == 0, err[-2000:]
+    assert "X11 connection broke" not in err
