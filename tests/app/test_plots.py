@@ -78,3 +78,32 @@ def test_a_narrow_signature_figure_puts_its_legend_on_more_rows():
         if width >= 6.0:  # (at 320 px the x label alone is wider than the figure)
             assert _inside(figure, ax.xaxis.label)
     assert columns[12.0] == 3 and columns[6.86] < 3 and columns[6.0] < 3 and columns[3.2] == 1
+
+
+def test_the_signature_legend_reads_along_its_rows():
+    """Pick, best match and true correspondent side by side on the first row, the band and the
+    marker below (matplotlib fills a legend's columns top to bottom)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from wksviewer.app.plots.signature import SignatureArtists
+
+    axis = np.linspace(2, 8, 100)
+    curves = {"pick": ("the pick (on A)", np.exp(-(axis - 4) ** 2)),
+              "best": ("its best match (on B)", np.exp(-(axis - 4) ** 2)),
+              "true": ("its true correspondent (on B)", np.exp(-(axis - 4) ** 2))}
+    figure = Figure(figsize=(12.0, 2.6), dpi=100, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot()
+    SignatureArtists(ax).update(axis, "wks", curves, band=(3.0, 6.0), marker=5.0)
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    legend = ax.get_legend()
+    assert legend._ncols == 3
+    place = {t.get_text(): t.get_window_extent(renderer) for t in legend.get_texts()}
+    first = [place[label] for label, _ in curves.values()]
+    assert first[0].x0 < first[1].x0 < first[2].x0  # one row, left to right
+    assert abs(first[0].y0 - first[1].y0) < 1 and abs(first[1].y0 - first[2].y0) < 1
+    band, marker = place["band of eq. (11)"], place["e of the Fields dock"]
+    assert band.y1 <= first[0].y0 + 1 and abs(band.y0 - marker.y0) < 1  # the second row
+    assert band.x0 < marker.x0

@@ -18,7 +18,7 @@ from matplotlib.font_manager import FontProperties
 from ...core.descriptors import DESCRIPTOR_NAMES
 
 __all__ = ["SignatureDrawing", "SignatureArtists", "signature_axes", "draw_signature",
-           "draw_signatures",
+           "draw_signatures", "row_major",
            "PICK_COLOR", "BEST_COLOR", "TRUE_COLOR"]
 
 #: Curve colors: the pick, its best match, its true correspondent (the paper's Fig. 4 draws
@@ -194,15 +194,17 @@ class SignatureArtists:
         if labels == self._legend_labels and not refit:
             return
         columns = self._columns_that_fit(labels) if handles else 3
+        order = row_major(len(handles), columns)
         if legend is not None and handles == self._legend_handles \
                 and columns == self._legend_columns:
-            for text, label in zip(legend.get_texts(), labels):
-                text.set_text(label)
+            for text, i in zip(legend.get_texts(), order):
+                text.set_text(labels[i])
         else:
             if legend is not None:
                 legend.remove()
             if handles:
-                ax.legend(handles, labels, ncols=columns, mode="expand", **LEGEND_STYLE)
+                ax.legend([handles[i] for i in order], [labels[i] for i in order],
+                          ncols=columns, mode="expand", **LEGEND_STYLE)
         self._legend_handles = handles
         self._legend_labels = labels
         self._legend_columns = columns
@@ -246,6 +248,13 @@ class SignatureArtists:
             if need <= available:
                 return columns
         return 1
+
+
+def row_major(n: int, columns: int) -> list:
+    """The order to give a legend of ``n`` entries in ``columns`` so that they read along its
+    rows (pick, best match, true correspondent on the first): matplotlib fills its columns
+    top to bottom, the first ``n % columns`` one entry longer (``np.array_split``)."""
+    return [i for j in range(columns) for i in range(j, n, columns)]
 
 
 #: How the Signature legend above the axes looks (its columns are counted to fit).
