@@ -169,6 +169,8 @@ def test_cancel_a_running_spectrum(make_window, meshes, qtbot, monkeypatch):
     assert window.session.slots[0].mesh is not None and window.session.slots[0].spectrum is None
     assert not window.job_bar.cancel_button.isVisible()
     assert "no spectrum" in window.titles[0].text()
+    # the status bar said "Cancelling…" until the job had ended, not for its 3 s whatever
+    assert window.statusBar().currentMessage() != "Cancelling…"
 
 
 def test_a_corrupt_file_is_reported_and_changes_nothing(two, qtbot, meshes):

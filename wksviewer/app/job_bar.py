@@ -13,6 +13,8 @@ __all__ = ["JobBar", "WARNING_MS"]
 
 #: How long a job's warning stays in the status bar (ms).
 WARNING_MS = 15000
+#: The status bar's message from Cancel until the last job has ended.
+CANCELLING = "Cancelling…"
 
 
 class JobBar:
@@ -58,6 +60,8 @@ class JobBar:
         if job in self.jobs:
             self.jobs.remove(job)
         job.deleteLater()  # with it go its connections and the closures they hold
+        if not any(j.running for j in self.jobs) and self.bar.currentMessage() == CANCELLING:
+            self.bar.showMessage("Cancelled", 3000)  # not "Cancelling…" after the end
         self.update()
 
     def update(self) -> None:
@@ -75,4 +79,4 @@ class JobBar:
         """Cancel every running job; what is on screen stays."""
         for job in list(self.jobs):
             job.cancel()
-        self.bar.showMessage("Cancelling…", 3000)
+        self.bar.showMessage(CANCELLING, 3000)

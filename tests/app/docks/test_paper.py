@@ -141,6 +141,23 @@ def test_reproduce_from_the_dock_writes_the_page_and_cancel_stops_it(make_window
     assert "Cancelled" in dock.status_label.text()
 
 
+def test_a_cancelled_show_live_says_so_and_changes_nothing(make_window, qtbot):
+    """Show live makes its figure first (in a scratch folder): cancelled, it wrote no page to
+    speak of, and A and B stay as they were (stranger G13)."""
+    window, dock = _paper_window(make_window, qtbot)
+    meshes = [slot.mesh for slot in window.session.slots]
+    dock.show_live()
+    job = dock.job
+    assert job is not None and job.running
+    window.cancel_jobs()  # the status bar's Cancel
+    qtbot.waitUntil(lambda: not job.running, timeout=60000)
+    assert job.outcome == "cancelled"
+    assert dock.status_label.text() == "Show live cancelled; A and B are as they were."
+    assert [slot.mesh for slot in window.session.slots] == meshes
+    qtbot.wait(50)
+    assert window.statusBar().currentMessage() != "Cancelling…"
+
+
 def test_a_data_folder_that_is_not_one_is_said(make_window, qtbot, tmp_path):
     window, dock = _paper_window(make_window, qtbot)
     dock.data_edit.setText(str(tmp_path / "nowhere"))

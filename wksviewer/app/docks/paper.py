@@ -222,8 +222,7 @@ class PaperDock(Dock):
                          parent=self)
         job.succeeded.connect(self._made)
         job.failed.connect(self._failed)
-        job.cancelled.connect(lambda: self._set_status("Cancelled; what was made stays, the "
-                                                       "page was not written."))
+        job.cancelled.connect(self._cancelled)
         self.job = job
         self.run_button.setEnabled(False)
         job.finished.connect(lambda: self.run_button.setEnabled(True))
@@ -232,6 +231,13 @@ class PaperDock(Dock):
 
     def _set_status(self, text: str) -> None:
         self.status_label.setText(text)
+
+    def _cancelled(self) -> None:
+        if self._live_after is not None:  # Show live's figure, made in a scratch folder
+            self._live_after = None
+            self._set_status("Show live cancelled; A and B are as they were.")
+        else:
+            self._set_status("Cancelled; what was made stays, the page was not written.")
 
     def _failed(self, message: str) -> None:
         self._live_after = None
