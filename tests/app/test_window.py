@@ -233,6 +233,43 @@ def test_swap_reload_recent_and_cameras(two, qtbot, meshes):
     assert all(slot.ready for slot in window.session.slots)
 
 
+def _recent_entries(window) -> dict:
+    """File → Open Recent as a user sees it: entry text → its submenu."""
+    window.recent_menu.aboutToShow.emit()
+    return {action.text(): action.menu() for action in window.recent_menu.actions()
+            if action.menu() is not None}
+
+
+def test_open_recent_opens_as_a_or_b_and_shows_a_missing_file_as_gone(two, qtbot, meshes,
+                                                                       tmp_path):
+    window = two
+    entries = _recent_entries(window)
+    names = list(entries)
+    assert names[0].startswith("bent.ply") and names[1].startswith("ellipsoid.obj")  # newest first
+    open_as = {a.text(): a for a in entries[names[0]].actions()}
+    open_as["Open as A"].trigger()  # bent.ply into A as well
+    qtbot.waitUntil(lambda: "bent.ply" in window.titles[0].text(), timeout=10000)
+    wait_ready(qtbot, window)
+
+    # a file opened once and deleted since: listed as not found, not offered
+    copy = tmp_path / "gone.off"
+    copy.write_bytes(meshes["alone"].read_bytes())
+    window.open_file(1, str(copy))
+    qtbot.waitUntil(lambda: "gone.off" in window.titles[1].text(), timeout=10000)
+    wait_ready(qtbot, window)
+    copy.unlink()
+    entries = _recent_entries(window)
+    gone = next(name for name in entries if name.startswith("gone.off"))
+    assert gone.endswith("(not found)") and not entries[gone].isEnabled()
+    assert all(menu.isEnabled() for name, menu in entries.items() if name != gone)
+
+    clear = next(a for a in window.recent_menu.actions() if a.text() == "Clear list")
+    clear.trigger()
+    window.recent_menu.aboutToShow.emit()
+    texts = [a.text() for a in window.recent_menu.actions()]
+    assert texts == ["(no recent files)"] and window.recent.paths() == []
+
+
 def test_drop_a_file_on_the_right_half(make_window, meshes, qtbot):
     window = make_window()
     data = QMimeData()

@@ -45,7 +45,10 @@ class RecentFiles:
             action.setEnabled(False)
             return
         for path in recent:
-            sub = menu.addMenu(f"{Path(path).name}   —   {Path(path).parent}")
+            gone = not Path(path).is_file()  # moved or deleted since: shown, not offered
+            sub = menu.addMenu(f"{Path(path).name}   —   {Path(path).parent}"
+                               + ("   (not found)" if gone else ""))
+            sub.setEnabled(not gone)
             for slot in (0, 1):
                 sub.addAction(f"Open as {SLOT_NAMES[slot]}",
                               lambda slot=slot, path=path: open_file(slot, path))
