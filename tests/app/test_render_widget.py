@@ -79,6 +79,27 @@ def test_a_resize_fits_the_meshes_again_until_the_camera_is_moved(window, qtbot)
     assert scene.camera_fitted
 
 
+def test_a_floated_and_resized_fields_view_keeps_both_meshes_whole(window, qtbot):
+    """The Fields dock's view refits too while its camera is its own fit (stranger N1)."""
+    from wksviewer.app.scene.lines import world_to_display
+
+    fields = dock(window, "teaching-fields")
+    fields.raise_()
+    fields.setFloating(True)
+    fields.resize(520, 420)  # each viewport taller than wide: a wide strip's fit cuts the tails
+    qtbot.waitUntil(lambda: fields.view.plotter.ren_win.GetSize()[0] < 560, timeout=3000)
+    qtbot.wait(100)
+    pair = fields.view.pair
+    assert pair.camera_fitted
+    width, height = pair.plotter.ren_win.GetSize()
+    for slot, renderer in enumerate(pair.renderers):
+        xy = world_to_display(renderer, pair.meshes[slot].vertices)
+        x0, y0, x1, y1 = renderer.GetViewport()
+        assert xy[:, 0].min() >= x0 * width - 1 and xy[:, 0].max() <= x1 * width + 1, slot
+        assert xy[:, 1].min() >= y0 * height - 1 and xy[:, 1].max() <= y1 * height + 1, slot
+    fields.setFloating(False)
+
+
 def test_a_window_screenshot_has_the_fields_view_in_it(window, qtbot, tmp_path):
     """Qt cannot paint a native window's picture: the screenshot paints each view in."""
     from qtpy.QtGui import QImage
@@ -98,6 +119,30 @@ def test_a_window_screenshot_has_the_fields_view_in_it(window, qtbot, tmp_path):
     shot = np.array([[image.pixelColor(origin.x() + x, origin.y() + y).getRgb()[:3]
                       for x in range(0, width, 7)] for y in range(0, height, 7)])
     assert np.abs(shot.astype(int) - own[::7, ::7].astype(int)).mean() < 3
+
+
+def test_the_fields_view_draws_again_after_its_floating_dock_was_closed_and_reopened(window,
+                                                                                   qtbot):
+    """Reopening a floating dock makes its native windows again; the view must follow the
+    new one (it kept drawing into the old, gone, window: stranger N4)."""
+    fields = dock(window, "teaching-fields")
+    view = fields.view.plotter
+    fields.raise_()
+    window.session.set_pick(0, 5)
+    fields.setFloating(True)
+    qtbot.waitUntil(lambda: view.isVisible(), timeout=3000)
+    qtbot.wait(100)
+    fields.close()
+    qtbot.wait(100)
+    fields.toggleViewAction().trigger()
+    qtbot.waitUntil(lambda: view.isVisible(), timeout=3000)
+    qtbot.wait(200)
+    window_id = int(view.internalWinId())
+    assert window_id and view.ren_win.GetGenericWindowId() == f"_{window_id:016x}_p_void"
+    picture = np.asarray(view.screenshot(None, return_img=True))[..., :3].astype(int)
+    background = picture[2, 2]
+    assert (np.abs(picture - background).sum(axis=2) > 60).mean() > 0.02  # the meshes are there
+    fields.setFloating(False)
 
 
 CHILD = """

@@ -9,7 +9,7 @@ from typing import Optional
 import numpy as np
 from qtpy.QtWidgets import QVBoxLayout, QWidget
 
-from .viewer import PairView, Viewports, set_point_array
+from .viewer import PairView, Viewports, fill_viewport, set_point_array
 
 __all__ = ["FieldView"]
 
@@ -38,6 +38,7 @@ class FieldView(QWidget):
         layout.addWidget(self.plotter, 1)
         self.pair = PairView(self.plotter)
         self.pair.set_linked(True)
+        self.pair.follow_resizes(self.reset_view)  # a floated or resized dock stays fitted
         self.fields: list[Optional[np.ndarray]] = [None, None]
         self.color_range = (0.0, 1.0)
         self.colormap = "inferno"
@@ -98,7 +99,9 @@ class FieldView(QWidget):
         bounds = self.pair.bounds()
         if bounds is not None:
             renderer.ResetCamera(bounds)
-            renderer.GetActiveCamera().Zoom(1.4)  # the bounding sphere leaves wide margins
+            # the bounding sphere leaves wide margins: both meshes fill their viewports
+            fill_viewport(renderer, [m for m in self.pair.meshes if m is not None])
+        self.pair.camera_fitted = bounds is not None
         self.pair.request_render()
 
     def show_field(self, fields, title: str, colormap: str = "inferno",

@@ -21,6 +21,8 @@ import contextlib
 from pyvista.plotting import BasePlotter
 from pyvista.plotting.render_window_interactor import RenderWindowInteractor
 
+from qtpy.QtCore import QEvent
+from qtpy.QtGui import QPlatformSurfaceEvent
 from qtpy.QtWidgets import QWidget
 
 __all__ = ["RenderWidget"]
@@ -106,6 +108,10 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
     #: VTK's widget looks every unknown attribute up on its interactor: before there is one
     #: (a constructor that failed, then ``__del__``) the lookup must end, not recurse
     _Iren = None
+    #: Closed until built (Qt sends events while VTK's widget is made), then until close()
+    _closed = True
+    _window_id = None  # the native window VTK draws in
+    _watched = None  # that window's QWindow, whose surface events say when it goes
 
     def __init__(self, parent=None, multi_samples: int = 0, **plotter):
         render_window = _render_window()
@@ -125,6 +131,8 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
         self.setAcceptDrops(False)
         self._first_time = False  # BasePlotter: this plotter renders when asked
         self._closed = False
+        self._window_id = int(self.winId())
+        self._watch_surface()
 
     def render(self) -> None:
         """Render now: VTK draws into the native window and swaps its buffers."""
@@ -138,6 +146,49 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
         if self.render_window is not None:
             self.render_window.MakeCurrent()
         BasePlotter._check_has_ren_win(self)
+
+    # ------------------------------------------------------------------ the native window
+    # Qt makes the native window again when its top-level window is made again: a floating
+    # dock closed and reopened, or docked again. VTK's render window then has to let go of
+    # the old one (its GL context, while that window still exists) and draw into the new one.
+
+    def _watch_surface(self) -> None:
+        handle = self.windowHandle()
+        if handle is not None and handle is not self._watched:
+            handle.installEventFilter(self)
+            self._watched = handle
+
+    def eventFilter(self, watched, event):  # noqa: N802 - Qt's name
+        if watched is self._watched and event.type() == QEvent.PlatformSurface and \
+                event.surfaceEventType() == QPlatformSurfaceEvent.SurfaceAboutToBeDestroyed:
+            self._release_window()
+        return False
+
+    def _release_window(self) -> None:
+        """The native window is about to go: VTK gives up its context and GPU copies (made
+        again on the next render, in the next window)."""
+        if not self._closed and self._window_id is not None:
+            self._RenderWindow.Finalize()
+            self._window_id = None
+
+    def event(self, event):  # noqa: D102 - Qt's
+        if event.type() == QEvent.WinIdChange and not self._closed:
+            self._follow_window()
+        return super().event(event)
+
+    def _follow_window(self) -> None:
+        # internalWinId, not winId: asking for the id makes a window, here in the middle of
+        # Qt taking the old one down (0 then; the new one comes with its own event)
+        window_id = int(self.internalWinId() or 0)
+        if window_id == (self._window_id or 0):
+            return
+        if self._window_id is not None:  # gone without a word before: let go of it now
+            self._release_window()
+        if window_id:
+            self._RenderWindow.SetWindowInfo(str(window_id))
+            self._window_id = window_id
+            self._watch_surface()
+            self.update()  # drawn in the new window when Qt paints it
 
     def paintEvent(self, event):  # noqa: N802 - Qt's name
         """The window system asks for the picture again (shown, uncovered, resized)."""

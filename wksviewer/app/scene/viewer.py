@@ -22,7 +22,7 @@ from ..soon import Soon
 from .lines import CrossLines, world_to_display
 from .render_widget import RenderWidget
 
-__all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array",
+__all__ = ["Scene", "PairView", "Viewports", "lookup_table", "set_point_array", "fill_viewport",
            "world_to_display", "distance_range", "SURFACE_COLOR", "BACKGROUND", "AMBIENT"]
 
 SURFACE_COLOR = "#d8d8d8"
@@ -106,9 +106,27 @@ def distance_range(distances, log_scale: bool = True) -> tuple[float, float]:
     return low, high
 
 
+def fill_viewport(renderer, meshes) -> None:
+    """Zoom so the meshes fill the viewport (ResetCamera fits their bounding sphere, which
+    leaves a long shape small), with a margin; never more than FIT_ZOOM."""
+    points = np.vstack([m.vertices[:: max(1, m.n_vertices // 3000)] for m in meshes])
+    xy = world_to_display(renderer, points)
+    x0, y0, x1, y1 = renderer.GetViewport()
+    width, height = renderer.GetRenderWindow().GetSize()
+    if width < 2 or height < 2:
+        return
+    centre = np.array([(x0 + x1) / 2 * width, (y0 + y1) / 2 * height])
+    half = np.array([(x1 - x0) / 2 * width, (y1 - y0) / 2 * height])
+    reach = np.abs(xy - centre).max(axis=0)
+    if not (reach > 0).all():
+        return
+    renderer.GetActiveCamera().Zoom(float(min(FIT_ZOOM, 0.9 * (half / reach).min())))
+
+
 class Viewports(RenderWidget):
-    """A render widget (a native window VTK draws in, :mod:`.render_widget`) with two viewports side by side (A left, B right); files
-    dropped on its left half go to A, on its right half to B (when ``on_drop`` is given).
+    """A render widget (a native window VTK draws in, :mod:`.render_widget`) with two
+    viewports side by side (A left, B right); files dropped on its left half go to A, on its
+    right half to B (when ``on_drop`` is given).
 
     :meth:`request_render` asks for a frame: however many times it is called, the window is
     rendered once, later in this turn of the event loop and before the window paints
@@ -180,6 +198,9 @@ class PairView:
         self.surface_actors = [None, None]
         self._bounds = [None, None]  # of each mesh, computed once
         self.linked = True
+        #: The cameras are where the view's last fit put them (no rotation, zoom or pan
+        #: since): a resized view is fitted again (:meth:`follow_resizes`)
+        self.camera_fitted = False
         for renderer in self.renderers:
             renderer.set_background(BACKGROUND)
             renderer.remove_all_lights()
@@ -226,6 +247,22 @@ class PairView:
         prop.SetDiffuse(1.0 - AMBIENT)
         self.surfaces[slot], self.surface_actors[slot] = surface, actor
         return actor
+
+    def follow_resizes(self, refit: Callable[[], None]) -> None:
+        """Call ``refit`` (which fits the cameras and sets :attr:`camera_fitted`) when the
+        view is resized while its cameras are where the last fit put them; a rotation, zoom
+        or pan makes the camera the user's, and a resize then leaves it alone."""
+        iren = getattr(self.plotter, "iren", None)
+        if iren is None or iren.interactor is None:
+            return  # an off-screen plotter keeps its size
+        style = iren.interactor.GetInteractorStyle()
+        if style is not None:
+            style.AddObserver("StartInteractionEvent", self._camera_moved)
+        # the render widget tells its interactor of every new size
+        iren.interactor.AddObserver("ConfigureEvent", lambda *_: self.camera_fitted and refit())
+
+    def _camera_moved(self, *_) -> None:
+        self.camera_fitted = False
 
     def marker(self, slot: int, name: str, color, size: float):
         """(points, actor): a point marker in viewport ``slot``, made once and hidden; move it
@@ -310,13 +347,10 @@ class Scene(PairView):
         self.scalar_range = (1.0, 2.0)
         self.match_range = (0.0, 1.0)
         self.line_targets = np.zeros(0, np.int64)  # match indices the lines end at
-        #: The cameras are where :meth:`reset_view` put them (no rotation, zoom or pan since):
-        #: a resized view is then fitted again, so the meshes keep filling it
-        self.camera_fitted = False
         self._build_markers()
         self._build_overlay()
         self._install_picking()
-        self._follow_resizes()
+        self.follow_resizes(self.reset_view)
         self.set_linked(True)
 
     # ------------------------------------------------------------------ building
@@ -404,23 +438,6 @@ class Scene(PairView):
         style = interactor.GetInteractorStyle()
         style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
         style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
-
-    def _follow_resizes(self) -> None:
-        iren = getattr(self.plotter, "iren", None)
-        if iren is None or iren.interactor is None:
-            return  # an off-screen plotter keeps its size
-        style = iren.interactor.GetInteractorStyle()
-        if style is not None:
-            style.AddObserver("StartInteractionEvent", self._camera_moved)
-        # the render widget tells its interactor of every new size
-        iren.interactor.AddObserver("ConfigureEvent", self._resized)
-
-    def _camera_moved(self, *_) -> None:
-        self.camera_fitted = False
-
-    def _resized(self, *_) -> None:
-        if self.camera_fitted:
-            self.reset_view()
 
     # ------------------------------------------------------------------ picking
 
@@ -608,31 +625,14 @@ class Scene(PairView):
             if bounds is not None:
                 self.renderers[0].ResetCamera(bounds)
                 self.renderers[0].ResetCameraClippingRange(bounds)
-                self._fit(self.renderers[0], [m for m in self.meshes if m is not None])
+                fill_viewport(self.renderers[0], [m for m in self.meshes if m is not None])
         else:
             for slot, renderer in enumerate(self.renderers):
                 if self.meshes[slot] is not None:
                     renderer.ResetCamera(self.bounds(slot))
-                    self._fit(renderer, [self.meshes[slot]])
+                    fill_viewport(renderer, [self.meshes[slot]])
         self.camera_fitted = self.bounds() is not None
         self.request_render()
-
-    @staticmethod
-    def _fit(renderer, meshes) -> None:
-        """Zoom so the meshes fill the viewport (ResetCamera fits their bounding sphere, which
-        leaves a long shape small), with a margin; never more than FIT_ZOOM."""
-        points = np.vstack([m.vertices[:: max(1, m.n_vertices // 3000)] for m in meshes])
-        xy = world_to_display(renderer, points)
-        x0, y0, x1, y1 = renderer.GetViewport()
-        width, height = renderer.GetRenderWindow().GetSize()
-        if width < 2 or height < 2:
-            return
-        centre = np.array([(x0 + x1) / 2 * width, (y0 + y1) / 2 * height])
-        half = np.array([(x1 - x0) / 2 * width, (y1 - y0) / 2 * height])
-        reach = np.abs(xy - centre).max(axis=0)
-        if not (reach > 0).all():
-            return
-        renderer.GetActiveCamera().Zoom(float(min(FIT_ZOOM, 0.9 * (half / reach).min())))
 
     def set_linked(self, linked: bool) -> None:
         super().set_linked(linked)
