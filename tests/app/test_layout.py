@@ -169,6 +169,7 @@ def test_the_layout_is_kept_between_runs_and_restored_from_the_view_menu(make_wi
     fields.close()  # hidden (View lists it to show again)
     qtbot.wait(50)
     first.close()
+    assert not match.isVisible()  # a floating dock goes with its window (stranger N3)
 
     second = make_window(settings=QSettings(settings_path, QSettings.IniFormat))
     qtbot.waitUntil(lambda: getattr(second, "docks_arranged", False), timeout=5000)

@@ -188,3 +188,46 @@ def test_the_app_exits_with_0_when_its_x_server_went_first(tmp_path):
     _, err = child.communicate("\n", timeout=60)
     assert child.returncode == 0, err[-2000:]
     assert "X11 connection broke" not in err
+
+
+SCALED_CHILD = """
+import sys, time
+sys.path.insert(0, {root!r})
+import numpy as np
+from qtpy.QtWidgets import QApplication
+app = QApplication(sys.argv[:1])
+from wksviewer.app.window import MainWindow
+from wksviewer.app.export_menu import window_image
+window = MainWindow()
+window.resize(700, 500)
+window.show()
+for _ in range(50):
+    app.processEvents()
+    time.sleep(0.01)
+image = window_image(window, 1)
+view = window.viewports
+origin = view.mapTo(window, view.rect().topLeft())
+inside = image.pixelColor(origin.x() + view.width() - 3, origin.y() + view.height() // 2)
+outside = image.pixelColor(origin.x() + view.width() + 3, origin.y() + view.height() // 2)
+print(view.devicePixelRatioF(), image.width() == window.width(), inside.name(), outside.name())
+window.close()
+"""
+
+
+def test_a_window_screenshot_on_a_pixel_ratio_2_screen_puts_the_views_where_they_are():
+    """A view renders in device pixels, twice the window's units at ratio 2: pasted as they
+    came, they covered the docks (stranger N5)."""
+    from wksviewer.app.scene.viewer import BACKGROUND
+
+    env = dict(os.environ, QT_SCALE_FACTOR="2")
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(SCALED_CHILD.format(
+        root=str(ROOT)))], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    ratio, same_size, inside, outside = done.stdout.split()
+    assert float(ratio) == 2.0 and same_size == "True"
+    def rgb(name):
+        return np.array([int(name[i:i + 2], 16) for i in (1, 3, 5)])
+
+    # the view's own background up to its right edge, and the dock beside it, not more view
+    assert np.abs(rgb(inside) - rgb(BACKGROUND)).max() <= 3, inside
+    assert np.abs(rgb(outside) - rgb(BACKGROUND)).max() > 30, outside

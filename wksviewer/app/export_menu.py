@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from qtpy.QtCore import QBuffer, QByteArray, QIODevice, QPoint, QPointF
+from qtpy.QtCore import QBuffer, QByteArray, QIODevice, QPoint, QPointF, QSize, Qt
 from qtpy.QtGui import QColor, QImage, QPainter, QPen, QPixmap
 from qtpy.QtWidgets import QFileDialog, QInputDialog, QMenu
 
@@ -156,10 +156,13 @@ def window_image(window, scale: int = 1) -> QImage:
     """The whole window at ``scale`` times its size: Qt paints the widgets at that scale (text
     and lines stay sharp), every view on screen (the main one, the Fields dock's) is rendered
     again at it by VTK and painted in (Qt cannot paint a native window's picture)."""
-    views = [(window.viewports, _render_window_image(window.scene, scale))]
+    # a view renders in device pixels: on a screen of pixel ratio 2 its picture is twice its
+    # size in the window's units already, and is rendered at scale / 2 of that
+    main = window.viewports
+    views = [(main, _render_window_image(window.scene, _render_scale(main, scale)))]
     for view in window.findChildren(RenderWidget):
-        if view is not window.viewports and view.isVisible() and view.window() is window:
-            grab = _grab(view.ren_win, scale)
+        if view is not main and view.isVisible() and view.window() is window:
+            grab = _grab(view.ren_win, _render_scale(view, scale))
             grab.Update()
             views.append((view, _rgb_image(grab.GetOutput())))
             view.render()  # back to its own size on screen
@@ -174,9 +177,17 @@ def window_image(window, scale: int = 1) -> QImage:
     painter = QPainter(image)
     for view, rendered in views:
         origin = view.mapTo(window, QPoint(0, 0))
+        size = QSize(round(view.width() * ratio), round(view.height() * ratio))
+        if rendered.size() != size:  # (a pixel ratio that does not divide the scale)
+            rendered = rendered.scaled(size, Qt.IgnoreAspectRatio, Qt.SmoothTransformation)
         painter.drawImage(int(origin.x() * ratio), int(origin.y() * ratio), rendered)
     painter.end()
     return image
+
+
+def _render_scale(view, scale: int) -> int:
+    """The factor to render ``view`` at for a picture ``scale`` times the window's size."""
+    return max(1, round(scale / view.devicePixelRatioF()))
 
 
 def save_png(image: QImage, path, inputs=()) -> Path:

@@ -672,6 +672,8 @@ class MainWindow(QMainWindow):
             teardown = getattr(dock, "teardown", None)
             if teardown is not None:
                 teardown()
+            if dock.isFloating():  # a window of its own: it goes with this one (its place saved)
+                dock.hide()
         self.viewports.close()
         super().closeEvent(event)
 
