@@ -231,3 +231,15 @@ def test_a_window_screenshot_on_a_pixel_ratio_2_screen_puts_the_views_where_they
     # the view's own background up to its right edge, and the dock beside it, not more view
     assert np.abs(rgb(inside) - rgb(BACKGROUND)).max() <= 3, inside
     assert np.abs(rgb(outside) - rgb(BACKGROUND)).max() > 30, outside
+
+
+def test_markers_are_drawn_at_the_pictures_scale_and_put_back(window):
+    """VTK sizes points in screen pixels: in a 2× picture the pick marker is twice as many
+    pixels, and back to its size on screen afterwards (stranger N2)."""
+    from wksviewer.app.export_menu import _sized_for
+
+    _, actor = window.scene.pick_markers[0]
+    size = actor.GetProperty().GetPointSize()
+    with _sized_for(window.viewports.ren_win, 2):
+        assert actor.GetProperty().GetPointSize() == 2 * size
+    assert actor.GetProperty().GetPointSize() == size

@@ -9,6 +9,7 @@ of the window painted by Qt at the same scale. Every file goes through
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -104,6 +105,34 @@ def _grab(render_window, scale: int):
     return grab
 
 
+@contextmanager
+def _sized_for(render_window, scale: int):
+    """The markers' points, which VTK sizes in pixels of the screen, at ``scale`` times that
+    while a picture ``scale`` times the window is rendered (the tiles would draw them at their
+    size on screen: half as big in a 2× picture). (The Fields view's corner captions still
+    come out at their size on screen: their font follows the tile's size.)"""
+    if scale == 1:
+        yield
+        return
+    kept = []
+    renderers = render_window.GetRenderers()
+    for r in range(renderers.GetNumberOfItems()):
+        renderer = renderers.GetItemAsObject(r)
+        props = renderer.GetViewProps()
+        for i in range(props.GetNumberOfItems()):
+            prop = props.GetItemAsObject(i)
+            if hasattr(prop, "GetProperty") and hasattr(prop.GetProperty(), "GetPointSize"):
+                prop_property = prop.GetProperty()
+                size = prop_property.GetPointSize()
+                prop_property.SetPointSize(size * scale)
+                kept.append(lambda p=prop_property, v=size: p.SetPointSize(v))
+    try:
+        yield
+    finally:
+        for restore in kept:
+            restore()
+
+
 def _rgb_image(output) -> QImage:
     width, height, _ = output.GetDimensions()
     pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
@@ -122,7 +151,8 @@ def _render_window_image(scene, scale: int) -> QImage:
         for lines in hidden:
             lines.actor.GetProperty().SetOpacity(0.0)
         caption.Modified()  # its text is drawn again at the tiles' resolution, not reused
-        grab.Update()
+        with _sized_for(scene.plotter.ren_win, scale):
+            grab.Update()
     finally:
         for lines, opacity in zip(hidden, opacities):
             lines.actor.GetProperty().SetOpacity(opacity)
@@ -162,8 +192,10 @@ def window_image(window, scale: int = 1) -> QImage:
     views = [(main, _render_window_image(window.scene, _render_scale(main, scale)))]
     for view in window.findChildren(RenderWidget):
         if view is not main and view.isVisible() and view.window() is window:
-            grab = _grab(view.ren_win, _render_scale(view, scale))
-            grab.Update()
+            factor = _render_scale(view, scale)
+            grab = _grab(view.ren_win, factor)
+            with _sized_for(view.ren_win, factor):
+                grab.Update()
             views.append((view, _rgb_image(grab.GetOutput())))
             view.render()  # back to its own size on screen
     ratio = float(scale)
