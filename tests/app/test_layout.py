@@ -190,3 +190,13 @@ def test_the_layout_is_kept_between_runs_and_restored_from_the_view_menu(make_wi
     assert not second.dock("pick").visibleRegion().isEmpty()
     assert not second.dock("teaching-signature").visibleRegion().isEmpty()
     QApplication.processEvents()
+
+
+def test_at_the_windows_smallest_the_main_view_keeps_room(make_window, qtbot):
+    """The docks give way first: at its minimum size the main view was a 28 px strip under
+    docks that kept their height (stranger N6)."""
+    window = make_window()
+    qtbot.waitUntil(lambda: getattr(window, "docks_arranged", False), timeout=5000)
+    window.resize(window.minimumSizeHint())
+    qtbot.wait(100)
+    assert window.viewports.height() >= 200 and window.viewports.width() >= 320

@@ -122,6 +122,9 @@ class MainWindow(QMainWindow):
             titles.addWidget(label, 1)
         layout.addLayout(titles)
         self.viewports = Viewports(central, on_drop=self._on_drop, multi_samples=0)
+        # the docks give way before the main view does: at the window's smallest it was a
+        # strip of 28 px under docks that kept their own height
+        self.viewports.setMinimumSize(320, 200)
         layout.addWidget(self.viewports, 1)
         self.setCentralWidget(central)
 
