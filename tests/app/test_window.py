@@ -244,12 +244,13 @@ def test_open_recent_opens_as_a_or_b_and_shows_a_missing_file_as_gone(two, qtbot
                                                                        tmp_path):
     window = two
     entries = _recent_entries(window)
-    names = list(entries)
-    assert names[0].startswith("bent.ply") and names[1].startswith("ellipsoid.obj")  # newest first
-    open_as = {a.text(): a for a in entries[names[0]].actions()}
+    bent = next(name for name in entries if name.startswith("bent.ply"))
+    assert any(name.startswith("ellipsoid.obj") for name in entries)
+    open_as = {a.text(): a for a in entries[bent].actions()}
     open_as["Open as A"].trigger()  # bent.ply into A as well
     qtbot.waitUntil(lambda: "bent.ply" in window.titles[0].text(), timeout=10000)
     wait_ready(qtbot, window)
+    assert list(_recent_entries(window))[0].startswith("bent.ply")  # the newest first
 
     # a file opened once and deleted since: listed as not found, not offered
     copy = tmp_path / "gone.off"
