@@ -126,7 +126,10 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
         self.iren = RenderWindowInteractor(self, interactor=render_window.GetInteractor())
         # pyvista's mouse-move observer renders on every move; the style renders what it moves
         self.iren.interactor.RemoveObservers("MouseMoveEvent")
-        self.iren.initialize()
+        # Enable, not Initialize: VTK's Initialize renders at once, making the GL context and
+        # compiling shaders before the window is even shown (0.3 s of every start, two views);
+        # the first frame is drawn when the window first paints
+        self.iren.interactor.Enable()
         self.enable_trackball_style()
         self.setAcceptDrops(False)
         self._first_time = False  # BasePlotter: this plotter renders when asked
