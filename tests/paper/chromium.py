@@ -20,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -165,7 +166,8 @@ def open_page(page, chromium: Optional[str] = None, timeout: float = 60.0) -> Pa
     chromium = chromium or find_chromium()
     if chromium is None:
         raise FileNotFoundError("chromium is not installed (apt-get install chromium)")
-    with tempfile.TemporaryDirectory(prefix="wksviewer-chromium-") as profile:
+    profile = tempfile.mkdtemp(prefix="wksviewer-chromium-")
+    try:
         process = subprocess.Popen([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
                                     "about:blank"], stdout=subprocess.DEVNULL,
                                    stderr=subprocess.PIPE, text=True)
@@ -188,6 +190,23 @@ def open_page(page, chromium: Optional[str] = None, timeout: float = 60.0) -> Pa
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
+    finally:
+        _remove_profile(profile)
+
+
+def _remove_profile(profile: str) -> None:
+    """Remove Chromium's profile folder. Its helper processes outlive the browser's by a
+    moment and may still write there ("Directory not empty: 'Default'" failed a run once):
+    tried again for a few seconds, then left to the system's temporary files."""
+    for _ in range(25):
+        try:
+            shutil.rmtree(profile)
+            return
+        except FileNotFoundError:
+            return
+        except OSError:
+            time.sleep(0.2)
+    shutil.rmtree(profile, ignore_errors=True)
 
 
 if __name__ == "__main__":
