@@ -133,7 +133,13 @@ def _sized_for(render_window, scale: int):
             restore()
 
 
-def _rgb_image(output) -> QImage:
+def _grab_image(render_window, scale: int) -> QImage:
+    """``render_window`` rendered again at ``scale`` times its size (:func:`_grab`), its
+    markers at that scale too, as an RGB image."""
+    grab = _grab(render_window, scale)
+    with _sized_for(render_window, scale):
+        grab.Update()
+    output = grab.GetOutput()
     width, height, _ = output.GetDimensions()
     pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
     return _qimage(np.ascontiguousarray(pixels[::-1, :, :3]))
@@ -143,7 +149,6 @@ def _render_window_image(scene, scale: int) -> QImage:
     """The render window rendered at ``scale`` times its size, as on screen: in tiles by VTK
     (the lines across the viewports hidden there, painted afterwards at that scale)."""
     scene.render()
-    grab = _grab(scene.plotter.ren_win, scale)
     hidden = _line_sets(scene) if scale > 1 else []
     opacities = [lines.actor.GetProperty().GetOpacity() for lines in hidden]
     caption = scene.scalar_title.GetTextProperty()
@@ -151,13 +156,11 @@ def _render_window_image(scene, scale: int) -> QImage:
         for lines in hidden:
             lines.actor.GetProperty().SetOpacity(0.0)
         caption.Modified()  # its text is drawn again at the tiles' resolution, not reused
-        with _sized_for(scene.plotter.ren_win, scale):
-            grab.Update()
+        image = _grab_image(scene.plotter.ren_win, scale)
     finally:
         for lines, opacity in zip(hidden, opacities):
             lines.actor.GetProperty().SetOpacity(opacity)
         caption.Modified()
-    image = _rgb_image(grab.GetOutput())
     scene.render()  # back to the window's own size for the screen (and the lines' 1× ends)
     if hidden:
         _paint_lines(image, scene, scale)
@@ -192,11 +195,7 @@ def window_image(window, scale: int = 1) -> QImage:
     views = [(main, _render_window_image(window.scene, _render_scale(main, scale)))]
     for view in window.findChildren(RenderWidget):
         if view is not main and view.isVisible() and view.window() is window:
-            factor = _render_scale(view, scale)
-            grab = _grab(view.ren_win, factor)
-            with _sized_for(view.ren_win, factor):
-                grab.Update()
-            views.append((view, _rgb_image(grab.GetOutput())))
+            views.append((view, _grab_image(view.ren_win, _render_scale(view, scale))))
             view.render()  # back to its own size on screen
     ratio = float(scale)
     pixmap = QPixmap(int(window.width() * ratio), int(window.height() * ratio))

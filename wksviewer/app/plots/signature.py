@@ -220,8 +220,7 @@ class SignatureArtists:
         width: a narrow dock puts the legend on more rows instead of
         printing its entries over each other (and squeezing the axes to make room)."""
         figure = self.ax.figure
-        # one measurement per length of labels and width: picks one after the other change
-        # the vertex numbers in the labels, rarely their lengths (a fit costs ~1.7 ms)
+        # one measurement per length of labels and width, not one per pick (~1.7 ms each)
         key = (tuple(len(label) for label in labels), round(figure.bbox.width))
         if key not in self._fits:
             self._fits[key] = self._measure_columns(labels)

@@ -195,8 +195,7 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
 
     def paintEvent(self, event):  # noqa: N802 - Qt's name
         """The window system asks for the picture again (shown, uncovered, resized)."""
-        if not self._closed and self.render_window is not None:
-            self.render()
+        self.render()
 
     def closeEvent(self, event):  # noqa: N802 - Qt's name
         self.close()
@@ -204,7 +203,7 @@ class RenderWidget(_native_interactor_class(), BasePlotter):
 
     def close(self) -> None:
         """Release VTK's window and GL resources (once)."""
-        if getattr(self, "_closed", True):
+        if self._closed:
             return
         self._closed = True
         with contextlib.suppress(AttributeError, RuntimeError):
