@@ -13,10 +13,13 @@ and sends the spectrum without them; the parent reads the file (numpy reads file
 holding the GIL) and removes the folder.
 
 A solver process can also be started before any spectrum is asked for (:func:`start_standbys`,
-the viewer does it first thing): :func:`standby_child` imports the solver and loads its numba
-kernels (compiling them on a fresh install, seconds) at low priority while the window is
-still importing and building itself, then waits for one request and runs it as
-:func:`spectrum_child`. :func:`take_standby` hands the parent one that is still alive.
+the viewer does it first thing): :func:`standby_child` imports the solver at low priority
+while the window is still importing and building itself, then waits for one request and runs
+it as :func:`spectrum_child`. A standby that nobody has asked within :data:`KERNELS_AFTER`
+seconds also loads the solver's numba kernels (which larger meshes use, see
+:data:`~wksviewer.core.eigen.fast.KERNELS_MIN`; on a fresh install that is their compile,
+seconds), so the spectra a start asks for at once (the demo's) never wait for that compile.
+:func:`take_standby` hands the parent one that is still alive.
 """
 
 from __future__ import annotations
@@ -108,37 +111,58 @@ class Standby(NamedTuple):
 _standbys: list = []
 
 
-def _warm_up() -> None:
-    """Load what a solve needs: the solver's modules and numba kernels (from numba's cache, or
-    compiled), by solving a small mesh with the fast solver."""
-    from ..core import compute_spectrum
+def _warm_up(kernels: bool = False) -> None:
+    """Load what a solve needs by solving a small mesh with the fast solver: the solver's
+    modules, and with ``kernels`` its numba kernels too (from numba's cache, or compiled)."""
+    from ..core.eigen import solve_lowest
+    from ..core.laplacian import build_operators
     from ..core.shapes import icosphere
 
+    operators = build_operators(icosphere(4), "cotan")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        compute_spectrum(icosphere(4), 40, solver="fast", cache=False)
+        solve_lowest(operators.stiffness, operators.mass / operators.mass.sum(), 40,
+                     solver="fast", solver_options={"kernels": kernels})
+
+
+#: Seconds a standby waits for a request before it loads the solver's numba kernels.
+KERNELS_AFTER = 10.0
 
 
 def standby_child(requests, channel, after=None, warmed=None,
-                  timeout: float = STANDBY_SECONDS) -> None:
-    """Warm up (:func:`_warm_up`) at low priority — after the event ``after`` is set, if given:
-    the first standby compiles the kernels into numba's cache, the others then only load them
-    (on a fresh install two compiles at once would take twice the CPU) — set ``warmed``, then
-    run the one request that comes within ``timeout`` seconds (None on the queue, or none in
-    time: end)."""
+                  timeout: float = STANDBY_SECONDS,
+                  kernels_after: float = KERNELS_AFTER) -> None:
+    """At low priority: warm up (:func:`_warm_up`), then run the one request that comes
+    within ``timeout`` seconds (None on the queue, or none in time: end).
+
+    A request that comes within ``kernels_after`` seconds runs at once; otherwise the
+    standby first loads the numba kernels — after the event ``after`` is set, if given: on
+    a fresh install the first standby compiles them into numba's cache and the others then
+    only load them (two compiles at once would take twice the CPU). ``warmed`` is set once
+    this standby will not compile any more (kernels loaded, or a request taken)."""
     _lower_priority()
-    if after is not None:
-        after.wait(timeout)
+    started = time.monotonic()
     try:
         _warm_up()
-    except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its compile
+    except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its imports
         pass
+    try:
+        request = requests.get(timeout=max(0.0, kernels_after - (time.monotonic() - started)))
+    except queue_module.Empty:
+        if after is not None:
+            after.wait(timeout)
+        try:
+            _warm_up(kernels=True)
+        except Exception:  # noqa: BLE001 - the request loads them otherwise
+            pass
+        if warmed is not None:
+            warmed.set()
+        try:
+            request = requests.get(timeout=max(0.0, timeout - (time.monotonic() - started)))
+        except queue_module.Empty:
+            return
     if warmed is not None:
         warmed.set()
-    try:
-        request = requests.get(timeout=timeout)
-    except queue_module.Empty:
-        return
     if request is not None:
         spectrum_child(channel, *request)
 

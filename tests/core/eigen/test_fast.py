@@ -95,6 +95,14 @@ def three_components():
     return np.concatenate(parts), np.concatenate(faces)
 
 
+@pytest.fixture(autouse=True)
+def solves_in_the_kernels(monkeypatch):
+    """The meshes here are below KERNELS_MIN, where the solver leaves the numba kernels out;
+    the kernels are what most of these tests check, so they are used at every size (the
+    tests of the path without them say so)."""
+    monkeypatch.setattr(fast_module, "KERNELS_MIN", 0)
+
+
 @pytest.fixture(scope="module")
 def sphere_problem():
     stiffness, mass = operators(*sphere(3))
@@ -579,3 +587,32 @@ def test_where_sigma_below_the_spectrum_cannot_certify_sigma_inside_it_does():
     assert certificate.shift == fast_module.interior_shift(mass, 16)
     reference, _ = eigsh_lowest(stiffness, mass, 16)
     assert relative_difference(evals, reference).max() < 1e-8
+
+
+def test_below_kernels_min_the_solver_uses_no_numba_kernel_and_agrees_with_them(
+        sphere_problem, monkeypatch):
+    """Small problems are solved and multiplied by SciPy (a process that never loads the
+    kernels saves their loading, and on a fresh install their compile); the result is the
+    kernels' to rounding, and the size decides."""
+    stiffness, mass, reference = sphere_problem
+    with_kernels, vectors = fast_lowest(stiffness, mass, 25, kernels=True)
+
+    def no_kernel(*args):
+        raise AssertionError("a numba kernel was called")
+
+    for module, name in ((supernodal, "_supernode_layout"), (supernodal, "_supernode_fill"),
+                         (supernodal, "_forward_kernel"), (supernodal, "_backward_kernel"),
+                         (products, "_csr_times_block")):
+        monkeypatch.setattr(module, name, no_kernel)
+    n = stiffness.shape[0]
+    monkeypatch.setattr(fast_module, "KERNELS_MIN", n + 1)
+    evals, evecs = fast_lowest(stiffness, mass, 25)
+    assert_eigenpairs(stiffness, mass, evals, evecs)
+    assert relative_difference(evals, reference[:25]).max() < 1e-8
+    assert relative_difference(evals, with_kernels).max() < 1e-12
+    # the same eigenspaces (the sphere's eigenvalues come in clusters, 25 = l ≤ 4 whole)
+    overlap = vectors.T @ (mass[:, None] * evecs)
+    np.testing.assert_allclose(np.linalg.svd(overlap, compute_uv=False), 1.0, atol=1e-8)
+    monkeypatch.setattr(fast_module, "KERNELS_MIN", n)
+    with pytest.raises(AssertionError, match="numba kernel"):
+        fast_lowest(stiffness, mass, 25)

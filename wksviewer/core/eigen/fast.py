@@ -48,13 +48,24 @@ from .threads import blas_threads, cancellable
 log = logging.getLogger(__name__)
 
 __all__ = ["fast_lowest", "ritz_residuals", "krylov_shifts", "interior_shift", "definite_shift",
-           "CertificationError", "CertificationWarning", "Certificate"]
+           "CertificationError", "CertificationWarning", "Certificate", "KERNELS_MIN"]
+
+#: From this many unknowns on, the solves and products run in the numba kernels
+#: (:mod:`.supernodal`, :mod:`.products`); below, in SciPy's SuperLU solve and sparse product.
+#: Measured at k = 300 with one BLAS thread, each solve in a new process whose kernels come
+#: from numba's cache (2026-12-15): 5k vertices 0.88 s without the kernels / 1.22 s with them,
+#: the demo's 8.3k 1.18 / 1.65, 9k 1.34–1.39 / 1.28–1.87, 10.5k 1.66–1.86 / 1.64–1.66, 12k
+#: 2.47 / 1.92, 16k 3.28 / 2.94. Below this size the kernels save less than their loading
+#: costs, and on a fresh install (an empty numba cache) a small mesh need not wait seconds for
+#: their compile: the viewer's demo is answered without it.
+KERNELS_MIN = 10_000
 
 
 def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                 progress: Optional[ProgressFn] = None, cancel: Optional[CancelFn] = None, *,
                 block_size: Optional[int] = None, max_basis: Optional[int] = None,
-                tolerance: float = TOLERANCE, seed: int = 0, return_certificate: bool = False):
+                tolerance: float = TOLERANCE, seed: int = 0, return_certificate: bool = False,
+                kernels: Optional[bool] = None):
     """The ``k`` lowest eigenpairs of ``L φ = λ M φ``, certified (see the module docstring).
 
     Parameters
@@ -79,6 +90,9 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
         Seed of the random starting block (results are reproducible).
     return_certificate : bool
         Also return the :class:`Certificate` of the result.
+    kernels : bool, optional
+        Solve and multiply in the numba kernels (True) or in SciPy (False); by default from
+        :data:`KERNELS_MIN` unknowns on. The results agree to rounding.
 
     Returns
     -------
@@ -129,6 +143,8 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     progress(0.01, "factorizing L - σM (SuperLU)")
     # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
     parallel = blas_threads() > 1
+    if kernels is None:
+        kernels = n >= KERNELS_MIN
     # progress never goes back, even when a failed certificate asks for more
     shown = 0.03
     restart = None  # why the interior shift's basis was given up, if it was
@@ -144,13 +160,14 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                   expected)
         try:
             shifted = (stiffness - shift * sp.diags(mass)).tocsc()
-            factorization = cancellable(lambda: Factorization(shifted, order, parallel), cancel)
+            factorization = cancellable(
+                lambda: Factorization(shifted, order, parallel, kernels), cancel)
             error = factorization.backward_error(shifted, rng) if interior else 0.0
             if error > BACKWARD_ERROR:
                 raise _Restart(f"an unlucky pivot of the indefinite L - σM: backward error "
                                f"{error:.1e}")
             progress(shown, "block Krylov: starting")
-            shifted = BlockProduct(shifted, parallel)  # for the residual estimates
+            shifted = BlockProduct(shifted, parallel, kernels)  # for the residual estimates
 
             V = np.empty((n, max_basis), order="F")
             T = np.zeros((max_basis, max_basis))
@@ -242,12 +259,13 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
                             nonlocal V, block, factorization, shifted
                             V = block = factorization = shifted = None
                             definite = (stiffness - definite_shift(mass) * sp.diags(mass)).tocsc()
-                            below = cancellable(lambda: Factorization(definite, order, parallel),
-                                                cancel)
+                            below = cancellable(
+                                lambda: Factorization(definite, order, parallel, kernels),
+                                cancel)
                             return refine(product, mass, X, bad,
                                           lambda rhs: below.solve(rhs, cancel), cancel)
 
-                        product = BlockProduct(stiffness, parallel)
+                        product = BlockProduct(stiffness, parallel, kernels)
                         result = certify(product, mass, vectors, k, edge, tolerance, cancel,
                                          solves, m, count_shift, count,
                                          lambda message: progress(shown, message),

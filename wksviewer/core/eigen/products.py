@@ -3,7 +3,8 @@
 SciPy's sparse × dense product runs in one thread at about one flop per nanosecond here; the
 solver forms ``L X`` for every basis vector (the projected matrix ``Vᵀ L V``), for residual
 estimates and for the certificate's residuals. This kernel walks the rows of a CSR matrix once
-for the whole block (the block's rows are contiguous), in two halves at once.
+for the whole block (the block's rows are contiguous), in two halves at once. Without the
+kernel (``kernels=False``, small problems) SciPy's product serves.
 """
 
 from __future__ import annotations
@@ -34,13 +35,15 @@ def _csr_times_block(indptr, indices, data, X, out, first, stop):
 
 
 class BlockProduct:
-    """``matrix @ X`` for dense blocks ``X`` (n, b): C-ordered (n, b) float64 results."""
+    """``matrix @ X`` for dense blocks ``X`` (n, b): C-ordered (n, b) float64 results, by the
+    kernel or, with ``kernels=False``, by SciPy (no numba kernel is loaded or compiled)."""
 
-    def __init__(self, matrix: sp.spmatrix, parallel: bool = True):
+    def __init__(self, matrix: sp.spmatrix, parallel: bool = True, kernels: bool = True):
         self.parallel = parallel
         matrix = sp.csr_matrix(matrix, dtype=np.float64)
         matrix.sort_indices()
         self.shape = matrix.shape
+        self._matrix = None if kernels else matrix
         self._indptr = matrix.indptr.astype(np.int64)
         self._indices = matrix.indices.astype(np.int64)
         self._data = matrix.data
@@ -52,6 +55,9 @@ class BlockProduct:
         if one:
             X = X[:, None]
         rows = self.shape[0]
+        if self._matrix is not None:
+            out = np.ascontiguousarray(self._matrix @ X)
+            return out[:, 0] if one else out
         out = np.empty((rows, X.shape[1]))
         arrays = (self._indptr, self._indices, self._data, X, out)
         middle = min(max(self._middle, 0), rows)

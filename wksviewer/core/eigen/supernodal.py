@@ -3,9 +3,10 @@
 SuperLU factorizes (in a fill-reducing order, without off-diagonal pivots). Its triangular
 factors are cut into supernodes, runs of columns with one structure, held as dense blocks, and
 applied to whole blocks of vectors by numba kernels that hand the wide supernodes to BLAS
-(SciPy's own ``SuperLU.solve`` is several times slower per right-hand side). The two
-independent halves of the elimination tree below the top separator are solved on two cores at
-once.
+(SciPy's own ``SuperLU.solve`` is several times slower per right-hand side on large factors).
+The two independent halves of the elimination tree below the top separator are solved on two
+cores at once. Without the kernels (``kernels=False``, what the solver asks for on small
+problems, see :data:`.fast.KERNELS_MIN`) SuperLU's own solve applies the factors.
 """
 
 from __future__ import annotations
@@ -199,10 +200,11 @@ def superlu(matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
 
 class Factorization:
     """``(L − σM)⁻¹`` applied to blocks, from SuperLU's factors (of ``matrix[order][:, order]``
-    with an ``order``)."""
+    with an ``order``): by the supernodal kernels, or with ``kernels=False`` by SuperLU's own
+    solve (no numba kernel is loaded or compiled)."""
 
     def __init__(self, matrix: sp.csc_matrix, order: Optional[np.ndarray] = None,
-                 parallel: bool = True):
+                 parallel: bool = True, kernels: bool = True):
         lu = superlu(matrix, order)
         #: solve the two independent halves at once (where the factor splits)
         self.parallel = parallel
@@ -210,6 +212,9 @@ class Factorization:
         self._order = order
         self._supernodes = None
         self._lu = lu
+        self._split = None
+        if not kernels:
+            return
         lower = sp.tril(lu.L, -1, format="csc")
         upper = sp.triu(lu.U, 1, format="csr")
         lower.sort_indices()
