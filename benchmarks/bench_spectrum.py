@@ -162,10 +162,14 @@ def _fast_solver():
         from wksviewer.core.eigen import fast as module
     except ImportError:  # before issue 12's layout (a before/after run with --root)
         from wksviewer.core import fast_eigensolver as module
-    if "return_certificate" in inspect.signature(module.fast_lowest).parameters:
-        return lambda L, M, k: module.fast_lowest(L, M, k, return_certificate=True)
+    parameters = inspect.signature(module.fast_lowest).parameters
+    if "kernels" in parameters:  # (since KERNELS_MIN: the warm-up's small mesh loads them too)
+        return lambda L, M, k, **options: module.fast_lowest(L, M, k, return_certificate=True,
+                                                             **options)
+    if "return_certificate" in parameters:
+        return lambda L, M, k, **options: module.fast_lowest(L, M, k, return_certificate=True)
 
-    def solve(L, M, k):  # before the certificate was returned
+    def solve(L, M, k, **options):  # before the certificate was returned
         evals, evecs = module.fast_lowest(L, M, k)
         return evals, evecs, module.last_certificate
 
@@ -186,7 +190,9 @@ def worker(shape, n_vertices, k, solver, out):
     if solver == "fast":
         solve = _fast_solver()
         small_l, small_m = operators("closed", 600)
-        solve(small_l, small_m, 5)  # load the cached numba kernels outside the timed region
+        # load the cached numba kernels outside the timed region (below KERNELS_MIN the
+        # solver leaves them out: they are asked for)
+        solve(small_l, small_m, 5, kernels=True)
     else:
         solve = _reference_solver()
     rss_before = _peak_mib()

@@ -51,14 +51,14 @@ __all__ = ["fast_lowest", "ritz_residuals", "krylov_shifts", "interior_shift", "
            "CertificationError", "CertificationWarning", "Certificate", "KERNELS_MIN"]
 
 #: From this many unknowns on, the solves and products run in the numba kernels
-#: (:mod:`.supernodal`, :mod:`.products`); below, in SciPy's SuperLU solve and sparse product.
-#: Measured at k = 300 with one BLAS thread, each solve in a new process whose kernels come
-#: from numba's cache (2026-12-15): 5k vertices 0.88 s without the kernels / 1.22 s with them,
-#: the demo's 8.3k 1.18 / 1.65, 9k 1.34–1.39 / 1.28–1.87, 10.5k 1.66–1.86 / 1.64–1.66, 12k
-#: 2.47 / 1.92, 16k 3.28 / 2.94. Below this size the kernels save less than their loading
-#: costs, and on a fresh install (an empty numba cache) a small mesh need not wait seconds for
-#: their compile: the viewer's demo is answered without it.
-KERNELS_MIN = 10_000
+#: (:mod:`.supernodal`, :mod:`.products`); below, in SciPy's SuperLU solve and sparse product,
+#: and the kernels are never loaded. bench_spectrum, closed bumpy tori at k = 300, the kernels
+#: loaded before the timing (quiet, 2026-12-15): 5k vertices 0.7 s in SciPy / 0.7 s in the
+#: kernels, 8.4k 1.1 / 0.9, 10k 1.5 / 1.1 (k = 100: 0.4 / 0.3, 0.6 / 0.5, 1.0 / 0.8). A process
+#: that uses them first loads them, 0.17 s from numba's cache, and on a fresh install (an empty
+#: numba cache) compiles them, about 3 s: below this size SciPy is at most that much slower, and
+#: a small mesh (the viewer's demo, 8.3k) never waits for a compile.
+KERNELS_MIN = 9_000
 
 
 def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
