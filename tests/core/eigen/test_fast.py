@@ -616,3 +616,21 @@ def test_below_kernels_min_the_solver_uses_no_numba_kernel_and_agrees_with_them(
     monkeypatch.setattr(fast_module, "KERNELS_MIN", n)
     with pytest.raises(AssertionError, match="numba kernel"):
         fast_lowest(stiffness, mass, 25)
+
+
+def test_one_blas_thread_ends_with_the_last_thread_that_asked_for_it():
+    """BLAS's thread count is the process's: where two threads' serial contexts overlap and
+    end out of order, the count from before comes back when the last one ends (each
+    threadpoolctl context restoring what it found left the process at one thread)."""
+    from wksviewer.core.eigen import threads
+
+    with threadpool_limits(2, user_api="blas"):
+        assert threads.blas_threads() == 2
+        first, second = threads.serial_blas(), threads.serial_blas()
+        first.__enter__()
+        second.__enter__()  # (another thread's, entered while the first holds one thread)
+        assert threads.blas_threads() == 1
+        first.__exit__(None, None, None)
+        assert threads.blas_threads() == 1  # the second still needs it
+        second.__exit__(None, None, None)
+        assert threads.blas_threads() == 2

@@ -9,6 +9,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from ..progress import CancelFn, ProgressFn, check_cancel, no_progress
+from .threads import serial_blas
 
 __all__ = ["dense_lowest", "DENSE_MAX"]
 
@@ -25,8 +26,6 @@ def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     ``φ = M^-½ u``, which is cheaper and better conditioned than the generalized driver.
     One BLAS thread: at this size threads only contend.
     """
-    from threadpoolctl import threadpool_limits
-
     n = stiffness.shape[0]
     if n > DENSE_MAX:
         raise ValueError(f"the dense solver would need about {3 * 8 * n * n / 2 ** 30:.1f} GiB for "
@@ -37,7 +36,7 @@ def dense_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     progress(0.0, "dense eigensolver")
     scale = 1.0 / np.sqrt(mass)
     matrix = stiffness.toarray() * scale[:, None] * scale[None, :]
-    with threadpool_limits(1):
+    with serial_blas():
         evals, vectors = scipy.linalg.eigh(matrix, subset_by_index=[0, k - 1], driver="evr")
     progress(1.0, "dense eigensolver")
     return evals, vectors * scale[:, None]

@@ -5,6 +5,7 @@ while a cancel is polled."""
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import threading
 from typing import Optional
 
@@ -29,6 +30,12 @@ def blas_threads() -> int:
     return min(counts) if counts else 1
 
 
+_serial_lock = threading.Lock()
+_serial_depth = 0
+_serial_limit = None
+
+
+@contextlib.contextmanager
 def serial_blas():
     """A context with one BLAS thread, for the many small dense operations.
 
@@ -36,8 +43,25 @@ def serial_blas():
     OpenBLAS threads and 2 ms with one, and the whole solve went from 66 s to 3 s, because
     threads that wait for each other on tiny products lose their time slices. Large
     products (the basis against a block) keep the default thread count.
+
+    BLAS's thread count belongs to the process, so the contexts of all threads share one
+    limit: the first to enter sets it, the last to leave restores the count from before.
+    (threadpoolctl's own contexts each restore what they found, so two threads whose
+    contexts overlap left BLAS at one thread for the rest of the process.)
     """
-    return _blas().limit(limits=1, user_api="blas")
+    global _serial_depth, _serial_limit
+    with _serial_lock:
+        if _serial_depth == 0:
+            _serial_limit = _blas().limit(limits=1, user_api="blas")
+        _serial_depth += 1
+    try:
+        yield
+    finally:
+        with _serial_lock:
+            _serial_depth -= 1
+            if _serial_depth == 0:
+                _serial_limit.restore_original_limits()
+                _serial_limit = None
 
 
 _helper = None
