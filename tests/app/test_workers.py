@@ -232,7 +232,7 @@ def test_a_standby_solver_process_computes_the_next_spectrum(meshes):
     np.testing.assert_allclose(np.sort(overlap.max(axis=0)), 1.0, atol=1e-6)
 
 
-def _run_standby(monkeypatch, kernels_after, request=None, after=None):
+def _run_standby(monkeypatch, kernels_after, request=None, before=None):
     """standby_child in a thread of this process, its warm-up and its request recorded."""
     import queue
 
@@ -243,34 +243,41 @@ def _run_standby(monkeypatch, kernels_after, request=None, after=None):
                         lambda kernels=False: calls.append("kernels" if kernels else "modules"))
     monkeypatch.setattr(standby_side, "spectrum_child",
                         lambda channel, *request: calls.append(("request",) + request))
-    requests, warmed = queue.Queue(), threading.Event()
+    requests, events = queue.Queue(), (threading.Event(), threading.Event())
     if request is not None:
         requests.put(request)
     thread = threading.Thread(target=standby_side.standby_child,
-                              args=(requests, queue.Queue(), after, warmed, 30.0, kernels_after),
-                              daemon=True)
+                              args=(requests, queue.Queue(), before, events, 30.0,
+                                    kernels_after), daemon=True)
     thread.start()
-    return calls, requests, warmed, thread
+    return calls, requests, events, thread
+
+
+def _wait_for(condition, seconds=10.0):
+    deadline = time.monotonic() + seconds
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)  # (and nothing else happens meanwhile)
 
 
 def test_a_standby_asked_at_once_computes_without_loading_the_numba_kernels(monkeypatch):
     """The demo's spectra are asked for as the window opens: they must not wait for the
     kernels' compile (seconds on a fresh install), which small meshes do not use."""
-    calls, _, warmed, thread = _run_standby(monkeypatch, 30.0, request=("mesh", 300))
+    calls, _, (ready, warmed), thread = _run_standby(monkeypatch, 30.0, request=("mesh", 300))
     thread.join(10)
     assert calls == ["modules", ("request", "mesh", 300)]
-    assert warmed.is_set()  # the next standby need not wait for this one
+    assert ready.is_set() and warmed.is_set()  # the next standby need not wait for this one
 
 
-def test_a_standby_nobody_asks_loads_the_kernels_one_after_the_other(monkeypatch):
-    after = threading.Event()  # the standby before it, still compiling
-    calls, requests, warmed, thread = _run_standby(monkeypatch, 0.0, after=after)
-    deadline = time.monotonic() + 10
-    while "modules" not in calls and time.monotonic() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.2)
-    assert calls == ["modules"] and not warmed.is_set()  # waits for the one before it
-    after.set()
+def test_standbys_warm_up_and_load_the_kernels_one_after_the_other(monkeypatch):
+    before = (threading.Event(), threading.Event())  # the standby started before this one
+    calls, requests, (ready, warmed), thread = _run_standby(monkeypatch, 0.0, before=before)
+    time.sleep(0.3)
+    assert calls == [] and not ready.is_set()  # the one before is still warming up
+    before[0].set()
+    _wait_for(lambda: ready.is_set())
+    assert calls == ["modules"] and not warmed.is_set()  # ... and still loading its kernels
+    before[1].set()
     assert warmed.wait(10)
     assert calls == ["modules", "kernels"]
     requests.put(("mesh", 300))

@@ -99,13 +99,14 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> Non
 
 class Standby(NamedTuple):
     """A started solver process: its ``requests`` queue takes one ``(mesh, k, cache, folder,
-    threads)``; it answers on ``channel`` as :func:`spectrum_child` does; it sets ``warmed``
-    once warmed up (kept here too: the child unpickles it after this process made it)."""
+    threads)``; it answers on ``channel`` as :func:`spectrum_child` does; its ``events`` are
+    (ready, warmed), see :func:`standby_child` (kept here too: the child unpickles them after
+    this process made them)."""
 
     process: multiprocessing.Process
     requests: multiprocessing.Queue
     channel: multiprocessing.Queue
-    warmed: object
+    events: tuple
 
 
 _standbys: list = []
@@ -129,28 +130,36 @@ def _warm_up(kernels: bool = False) -> None:
 KERNELS_AFTER = 10.0
 
 
-def standby_child(requests, channel, after=None, warmed=None,
+def standby_child(requests, channel, before=None, events=None,
                   timeout: float = STANDBY_SECONDS,
                   kernels_after: float = KERNELS_AFTER) -> None:
     """At low priority: warm up (:func:`_warm_up`), then run the one request that comes
     within ``timeout`` seconds (None on the queue, or none in time: end).
 
-    A request that comes within ``kernels_after`` seconds runs at once; otherwise the
-    standby first loads the numba kernels — after the event ``after`` is set, if given: on
-    a fresh install the first standby compiles them into numba's cache and the others then
-    only load them (two compiles at once would take twice the CPU). ``warmed`` is set once
-    this standby will not compile any more (kernels loaded, or a request taken)."""
+    ``events`` are this standby's (ready, warmed), ``before`` those of the standby started
+    just before it, if any: the warm-ups run one after the other (the window, starting on
+    the other core, is slower by a third of a second with two at once beside it), and so do
+    the kernels' loads (on a fresh install the first compiles them into numba's cache, the
+    next only loads them: two compiles at once would take twice the CPU). ``ready`` is set
+    after the warm-up. A request that comes within ``kernels_after`` seconds runs at once;
+    otherwise the standby first loads the numba kernels. ``warmed`` is set once this
+    standby will not load them any more (loaded, or a request taken)."""
     _lower_priority()
+    ready, warmed = events if events is not None else (None, None)
     started = time.monotonic()
+    if before is not None:
+        before[0].wait(timeout)
     try:
         _warm_up()
     except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its imports
         pass
+    if ready is not None:
+        ready.set()
     try:
         request = requests.get(timeout=max(0.0, kernels_after - (time.monotonic() - started)))
     except queue_module.Empty:
-        if after is not None:
-            after.wait(timeout)
+        if before is not None:
+            before[1].wait(timeout)
         try:
             _warm_up(kernels=True)
         except Exception:  # noqa: BLE001 - the request loads them otherwise
@@ -172,15 +181,16 @@ def start_standbys(count: int) -> None:
     context = multiprocessing.get_context("spawn")
     alive = [s for s in _standbys if s.process.is_alive()]
     _standbys[:] = alive
-    before = None
+    before = alive[-1].events if alive else None
     for _ in range(count - len(alive)):
-        requests, channel, warmed = context.Queue(), context.Queue(), context.Event()
+        requests, channel = context.Queue(), context.Queue()
+        events = (context.Event(), context.Event())
         process = context.Process(target=standby_child,
-                                  args=(requests, channel, before, warmed),
+                                  args=(requests, channel, before, events),
                                   name="wksviewer solver on standby", daemon=True)
         process.start()
-        _standbys.append(Standby(process, requests, channel, warmed))
-        before = warmed
+        _standbys.append(Standby(process, requests, channel, events))
+        before = events
 
 
 def take_standby() -> Optional[Standby]:
