@@ -5,7 +5,11 @@ Each run is a new process of the measured tree (``python -m wksviewer`` as a use
 behind a small driver that watches and clicks) with its own empty spectrum cache
 (``WKSVIEWER_CACHE_DIR``), numba cache (``NUMBA_CACHE_DIR``), settings (``XDG_CONFIG_HOME``)
 and matplotlib's font cache (``MPLCONFIGDIR``): "fresh" is the first run on those, "warm" the
-second. (Byte code is not emptied: an installer compiles it.) It prints, per tree and run, seconds since the process
+second. The project's byte code is removed before a fresh run and written by it, as on a
+fresh editable install (the README's; the measured process runs without
+``PYTHONDONTWRITEBYTECODE``, which this workplace sets and a stock Python does not: the
+wksviewer modules, compiled at every start, cost 0.2-0.3 s of each). Other packages keep
+theirs (pip compiled them). It prints, per tree and run, seconds since the process
 started at which
 
 * imports: the window's code is imported (``wksviewer.app.window.MainWindow`` exists);
@@ -180,6 +184,7 @@ def run_once(tree: Path, caches: Path, limit: float) -> dict:
                XDG_CACHE_HOME=str(caches / "xdg-cache"),
                MPLCONFIGDIR=str(caches / "matplotlib"),
                BENCH_LIMIT=str(limit))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     out = caches / "result.json"
     out.unlink(missing_ok=True)
     env["BENCH_OUT"] = str(out)
@@ -208,6 +213,12 @@ def run_once(tree: Path, caches: Path, limit: float) -> dict:
     return result
 
 
+def _forget_byte_code(tree: Path) -> None:
+    """Remove the byte code of ``tree``'s package (ignored by git, written again on start)."""
+    for path in (tree / "wksviewer").rglob("__pycache__/*.pyc"):
+        path.unlink(missing_ok=True)
+
+
 def measure(trees, repeat: int, limit: float) -> dict:
     """{tree: {"fresh": [stamps…], "warm": [stamps…]}}, the trees interleaved per repeat."""
     results = {str(t): {"fresh": [], "warm": []} for t in trees}
@@ -215,6 +226,7 @@ def measure(trees, repeat: int, limit: float) -> dict:
         for tree in trees:
             caches = Path(tempfile.mkdtemp(prefix="bench-first-"))
             try:
+                _forget_byte_code(tree)
                 for run in ("fresh", "warm"):
                     result = run_once(tree, caches, limit)
                     results[str(tree)][run].append(result)
