@@ -243,3 +243,33 @@ def test_markers_are_drawn_at_the_pictures_scale_and_put_back(window):
     with _sized_for(window.viewports.ren_win, 2):
         assert actor.GetProperty().GetPointSize() == 2 * size
     assert actor.GetProperty().GetPointSize() == size
+
+
+def test_the_fields_captions_are_twice_as_big_in_a_2x_picture(window, qtbot):
+    """A caption of the Fields view keeps its share of the view in a 2× picture (a corner
+    annotation, sized from the tile it is drawn in, came out at half its size: stranger N2)."""
+    from wksviewer.app.export_menu import _grab_image
+
+    fields = dock(window, "teaching-fields")
+    fields.raise_()
+    window.session.set_pick(0, 5)
+    view = fields.view.plotter
+    qtbot.waitUntil(lambda: view.isVisible() and fields.view.captions[0].GetVisibility(),
+                    timeout=3000)
+    for _, marker in fields.view.markers:  # (white too, and also drawn at scale)
+        marker.SetVisibility(False)
+    qtbot.wait(100)
+
+    def text_rows(scale):
+        image = _grab_image(view.ren_win, scale)
+        pixels = np.array([[image.pixelColor(x, y).getRgb()[:3]
+                            for x in range(0, image.width() // 3, scale)]
+                           for y in range(0, image.height() // 2)])
+        # the caption is white on the dark background; the meshes are not that bright
+        bright = (pixels.min(axis=2) > 200).any(axis=1)
+        rows = np.flatnonzero(bright)
+        return rows.max() - rows.min() + 1
+
+    once, twice = text_rows(1), text_rows(2)
+    view.render()
+    assert 1.8 < twice / once < 2.2, (once, twice)

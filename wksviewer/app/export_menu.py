@@ -109,8 +109,8 @@ def _grab(render_window, scale: int):
 def _sized_for(render_window, scale: int):
     """The markers' points, which VTK sizes in pixels of the screen, at ``scale`` times that
     while a picture ``scale`` times the window is rendered (the tiles would draw them at their
-    size on screen: half as big in a 2× picture). (The Fields view's corner captions still
-    come out at their size on screen: their font follows the tile's size.)"""
+    size on screen: half as big in a 2× picture); the texts are drawn again at the tiles'
+    resolution (not their pictures from the screen reused), and again after."""
     if scale == 1:
         yield
         return
@@ -121,7 +121,11 @@ def _sized_for(render_window, scale: int):
         props = renderer.GetViewProps()
         for i in range(props.GetNumberOfItems()):
             prop = props.GetItemAsObject(i)
-            if hasattr(prop, "GetProperty") and hasattr(prop.GetProperty(), "GetPointSize"):
+            if isinstance(prop, vtk.vtkTextActor):
+                text = prop.GetTextProperty()
+                text.Modified()
+                kept.append(text.Modified)
+            elif hasattr(prop, "GetProperty") and hasattr(prop.GetProperty(), "GetPointSize"):
                 prop_property = prop.GetProperty()
                 size = prop_property.GetPointSize()
                 prop_property.SetPointSize(size * scale)
@@ -151,16 +155,13 @@ def _render_window_image(scene, scale: int) -> QImage:
     scene.render()
     hidden = _line_sets(scene) if scale > 1 else []
     opacities = [lines.actor.GetProperty().GetOpacity() for lines in hidden]
-    caption = scene.scalar_title.GetTextProperty()
     try:
         for lines in hidden:
             lines.actor.GetProperty().SetOpacity(0.0)
-        caption.Modified()  # its text is drawn again at the tiles' resolution, not reused
         image = _grab_image(scene.plotter.ren_win, scale)
     finally:
         for lines, opacity in zip(hidden, opacities):
             lines.actor.GetProperty().SetOpacity(opacity)
-        caption.Modified()
     scene.render()  # back to the window's own size for the screen (and the lines' 1× ends)
     if hidden:
         _paint_lines(image, scene, scale)

@@ -9,12 +9,15 @@ from typing import Optional
 import numpy as np
 from qtpy.QtWidgets import QVBoxLayout, QWidget
 
+from .._vtk import vtk
 from .viewer import PairView, Viewports, fill_viewport, set_point_array
 
 __all__ = ["FieldView"]
 
 SLOT_NAMES = ("A", "B")
 MARKER_COLOR = "white"
+#: Points of the viewports' captions (which mesh, which field, its color range).
+CAPTION_FONT_SIZE = 13
 
 
 class FieldView(QWidget):
@@ -46,13 +49,21 @@ class FieldView(QWidget):
         self.log_scale = False
         self.markers = [self.pair.marker(slot, "field-marker", MARKER_COLOR, 14)
                         for slot in (0, 1)]
+        # a text actor of a fixed size in the top left corner of each viewport (a corner
+        # annotation sizes its font from the viewport: drawn in tiles, as in a 2× picture,
+        # it came out at half its size)
         self.captions = []
         for slot in (0, 1):
-            self.plotter.subplot(0, slot)
-            caption = self.plotter.add_text(" ", position="upper_left", font_size=8,
-                                            color="white", name=f"field-caption-{slot}",
-                                            render=False)
+            caption = vtk.vtkTextActor()
+            caption.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+            caption.SetPosition(0.008, 0.975)
+            prop = caption.GetTextProperty()
+            prop.SetFontSize(CAPTION_FONT_SIZE)
+            prop.SetColor(1, 1, 1)
+            prop.SetVerticalJustificationToTop()
+            caption.PickableOff()
             caption.SetVisibility(False)
+            self.plotter.renderers[slot].AddViewProp(caption)
             self.captions.append(caption)
 
     @property
@@ -166,7 +177,7 @@ class FieldView(QWidget):
             low, high = self.actors[slot].GetMapper().GetScalarRange()
             scale = "log colors" if self.log_scale else "colors"
             text += f"\n{self.title}\n{scale} {low:.3g} … {high:.3g}"
-        caption.SetText(2, text)  # 2: the upper left corner
+        caption.SetInput(text)
         caption.SetVisibility(True)
 
     def show_markers(self, points) -> None:
