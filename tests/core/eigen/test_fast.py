@@ -589,11 +589,12 @@ def test_where_sigma_below_the_spectrum_cannot_certify_sigma_inside_it_does():
     assert relative_difference(evals, reference).max() < 1e-8
 
 
-def test_below_kernels_min_the_solver_uses_no_numba_kernel_and_agrees_with_them(
+def test_a_first_solve_below_kernels_min_uses_no_numba_kernel_and_agrees_with_them(
         sphere_problem, monkeypatch):
-    """Small problems are solved and multiplied by SciPy (a process that never loads the
-    kernels saves their loading, and on a fresh install their compile); the result is the
-    kernels' to rounding, and the size decides."""
+    """A process's first small problem is solved and multiplied by SciPy (a process that
+    solves once saves the kernels' loading, and on a fresh install their compile); the
+    result is the kernels' to rounding. Its next solve, a large problem, or kernels loaded
+    already, use the kernels."""
     stiffness, mass, reference = sphere_problem
     with_kernels, vectors = fast_lowest(stiffness, mass, 25, kernels=True)
 
@@ -606,6 +607,8 @@ def test_below_kernels_min_the_solver_uses_no_numba_kernel_and_agrees_with_them(
         monkeypatch.setattr(module, name, no_kernel)
     n = stiffness.shape[0]
     monkeypatch.setattr(fast_module, "KERNELS_MIN", n + 1)
+    monkeypatch.setattr(fast_module, "kernels_loaded", lambda: False)
+    monkeypatch.setattr(fast_module, "_solved", 0)  # (a new process)
     evals, evecs = fast_lowest(stiffness, mass, 25)
     assert_eigenpairs(stiffness, mass, evals, evecs)
     assert relative_difference(evals, reference[:25]).max() < 1e-8
@@ -613,9 +616,14 @@ def test_below_kernels_min_the_solver_uses_no_numba_kernel_and_agrees_with_them(
     # the same eigenspaces (the sphere's eigenvalues come in clusters, 25 = l ≤ 4 whole)
     overlap = vectors.T @ (mass[:, None] * evecs)
     np.testing.assert_allclose(np.linalg.svd(overlap, compute_uv=False), 1.0, atol=1e-8)
-    monkeypatch.setattr(fast_module, "KERNELS_MIN", n)
     with pytest.raises(AssertionError, match="numba kernel"):
-        fast_lowest(stiffness, mass, 25)
+        fast_lowest(stiffness, mass, 25)  # the process's second solve
+    for minimum, loaded in ((n, False), (n + 1, True)):
+        monkeypatch.setattr(fast_module, "_solved", 0)
+        monkeypatch.setattr(fast_module, "KERNELS_MIN", minimum)
+        monkeypatch.setattr(fast_module, "kernels_loaded", lambda loaded=loaded: loaded)
+        with pytest.raises(AssertionError, match="numba kernel"):
+            fast_lowest(stiffness, mass, 25)
 
 
 def test_one_blas_thread_ends_with_the_last_thread_that_asked_for_it():

@@ -42,23 +42,43 @@ from .ordering import fill_reducing_order
 from .orthogonalization import Sweeps, orthonormalize
 from .products import BlockProduct
 from .refinement import refine
-from .supernodal import Factorization
+from .supernodal import Factorization, kernels_loaded
 from .threads import blas_threads, cancellable
 
 log = logging.getLogger(__name__)
 
 __all__ = ["fast_lowest", "ritz_residuals", "krylov_shifts", "interior_shift", "definite_shift",
-           "CertificationError", "CertificationWarning", "Certificate", "KERNELS_MIN"]
+           "CertificationError", "CertificationWarning", "Certificate", "KERNELS_MIN",
+           "uses_kernels"]
 
 #: From this many unknowns on, the solves and products run in the numba kernels
 #: (:mod:`.supernodal`, :mod:`.products`); below, in SciPy's SuperLU solve and sparse product,
-#: and the kernels are never loaded. bench_spectrum, closed bumpy tori at k = 300, the kernels
-#: loaded before the timing (quiet, 2026-12-15): 5k vertices 0.7 s in SciPy / 0.7 s in the
-#: kernels, 8.4k 1.1 / 0.9, 10k 1.5 / 1.1 (k = 100: 0.4 / 0.3, 0.6 / 0.5, 1.0 / 0.8). A process
-#: that uses them first loads them, 0.17 s from numba's cache, and on a fresh install (an empty
-#: numba cache) compiles them, about 3 s: below this size SciPy is at most that much slower, and
-#: a small mesh (the viewer's demo, 8.3k) never waits for a compile.
+#: unless this process has solved with the fast solver before or has the kernels loaded
+#: (:func:`uses_kernels`). bench_spectrum, closed bumpy tori at k = 300, the kernels loaded
+#: before the timing (quiet, 2026-12-15): 5k vertices 0.7 s in SciPy / 0.7 s in the kernels,
+#: 8.4k 1.1 / 0.9, 10k 1.5 / 1.1 (k = 100: 0.4 / 0.3, 0.6 / 0.5, 1.0 / 0.8); with one BLAS
+#: thread (a data set's workers) 5k 0.62 / 0.57, 7.2k 0.93 / 0.82-0.91. A process that uses them
+#: first loads them, 0.17 s from numba's cache, and on a fresh install (an empty numba cache)
+#: compiles them, about 3 s. So a process that solves once below this size (the viewer's solver
+#: processes: its demo, 8.3k, never waits for a compile) does without them, and one that solves
+#: many (a data set's workers) loads them once and gains on every later solve.
 KERNELS_MIN = 9_000
+
+_solved = 0  # fast_lowest calls in this process that chose by themselves (see uses_kernels)
+
+
+def uses_kernels(n: int) -> bool:
+    """Whether :func:`fast_lowest` solves a problem of ``n`` unknowns in the numba kernels
+    (asked for neither way): from :data:`KERNELS_MIN` on, and at any size in a process that has
+    solved before or has them loaded already."""
+    return n >= KERNELS_MIN or _solved > 0 or kernels_loaded()
+
+
+def _choose_kernels(n: int) -> bool:
+    global _solved
+    choice = uses_kernels(n)
+    _solved += 1
+    return choice
 
 
 def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
@@ -91,8 +111,8 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     return_certificate : bool
         Also return the :class:`Certificate` of the result.
     kernels : bool, optional
-        Solve and multiply in the numba kernels (True) or in SciPy (False); by default from
-        :data:`KERNELS_MIN` unknowns on. The results agree to rounding.
+        Solve and multiply in the numba kernels (True) or in SciPy (False); by default as
+        :func:`uses_kernels` says. The results agree to rounding.
 
     Returns
     -------
@@ -144,7 +164,7 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
     parallel = blas_threads() > 1
     if kernels is None:
-        kernels = n >= KERNELS_MIN
+        kernels = _choose_kernels(n)
     # progress never goes back, even when a failed certificate asks for more
     shown = 0.03
     restart = None  # why the interior shift's basis was given up, if it was

@@ -21,7 +21,7 @@ import scipy.sparse.linalg as spla
 from ..progress import CancelFn, check_cancel
 from .threads import in_parallel, serial_blas
 
-__all__ = ["Factorization", "superlu", "PARALLEL_SOLVE_MIN"]
+__all__ = ["Factorization", "superlu", "kernels_loaded", "PARALLEL_SOLVE_MIN"]
 
 
 
@@ -184,6 +184,11 @@ def _backward_kernel(starts, offsets, row_offsets, rows, upper, u_diag, y, first
                 v = upper[off + jj * w + ii]
                 for q in range(b):
                     y[c0 + ii, q] -= v * y[c0 + jj, q]
+
+
+def kernels_loaded() -> bool:
+    """Whether this process has the solve kernels loaded (compiled or read from numba's cache)."""
+    return bool(_forward_kernel.signatures)
 
 
 def superlu(matrix: sp.csc_matrix, order: Optional[np.ndarray] = None):
