@@ -45,6 +45,41 @@ def test_the_solver_process_returns_the_same_spectrum(meshes, private_temp):
     assert _leftover_folders() <= before  # the eigenvector file is removed
 
 
+def test_the_solver_process_says_every_step_and_few_of_a_steps_counts(meshes, tmp_path,
+                                                                       monkeypatch):
+    """Progress from the solver: a new step is always sent, even right after another (the
+    parent shows the last step with its seconds: a dropped "factorizing" left "ordering" on
+    show through a whole factorization), while a step's changing counts are thinned."""
+    import queue
+
+    import wksviewer.core as core
+    from wksviewer.app._spectrum_process import spectrum_child
+
+    mesh = load_mesh(meshes["a"])
+    real = core.compute_spectrum
+
+    def computing(mesh, k, cache=None, progress=None):
+        progress(0.0, "building Laplacian")
+        progress(0.02, "ordering 642 unknowns (METIS)")
+        progress(0.021, "factorizing L - σM (SuperLU)")
+        for m in range(16, 400, 16):
+            progress(0.03, f"block Krylov: basis {m} (0 of {k} eigenpairs converged)")
+        return real(mesh, k, cache=False)
+
+    monkeypatch.setattr(core, "compute_spectrum", computing)
+    channel = queue.Queue()
+    spectrum_child(channel, mesh, 10, False, str(tmp_path))
+    messages = []
+    while not channel.empty():
+        messages.append(channel.get())
+    said = [m[2] for m in messages if m[0] == "progress"]
+    assert said[:4] == ["building Laplacian", "ordering 642 unknowns (METIS)",
+                        "factorizing L - σM (SuperLU)", "block Krylov: basis 16 (0 of 10 "
+                        "eigenpairs converged)"]
+    assert len(said) < 10  # not all 24 counts of the basis
+    assert messages[-1][0] == "done"
+
+
 def test_cancel_terminates_the_child(meshes):
     mesh = load_mesh(meshes["c"])
     cancel = threading.Event()

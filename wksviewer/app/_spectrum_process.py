@@ -28,6 +28,7 @@ import dataclasses
 import multiprocessing
 import os
 import queue as queue_module
+import re
 import time
 import warnings
 from typing import NamedTuple, Optional
@@ -58,6 +59,11 @@ def receive(light, path: str):
     return dataclasses.replace(light, evecs=evecs)
 
 
+def step_of(message: str) -> str:
+    """A progress message without its numbers: the step it says (a step's counts change)."""
+    return re.sub(r"\d+", "#", message)
+
+
 def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> None:
     """Compute ``compute_spectrum(mesh, k)`` and put progress and the result on ``queue``;
     the eigenvectors go to ``folder/evecs.npy``. ``threads``: at most this many BLAS threads
@@ -70,13 +76,17 @@ def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> Non
 
         from ..core import compute_spectrum
 
-        last = [0.0, -1.0]
+        last = [0.0, -1.0, ""]
 
         def progress(fraction: float, message: str = "") -> None:
             now = time.monotonic()
-            # a few messages a second is all a progress bar needs
-            if now - last[0] >= 0.1 or fraction >= 1.0 or fraction - last[1] >= 0.05:
-                last[0], last[1] = now, fraction
+            # a few messages a second is all a progress bar needs, but a new step is always
+            # said: the parent shows the last one with the seconds it has been going (a
+            # dropped "factorizing" left "ordering" on show through the factorization)
+            step = step_of(message)
+            if (now - last[0] >= 0.1 or fraction >= 1.0 or fraction - last[1] >= 0.05
+                    or step != last[2]):
+                last[:] = now, fraction, step
                 queue.put(("progress", float(fraction), str(message)))
 
         def relay(message, category, filename, lineno, file=None, line=None):
