@@ -160,11 +160,14 @@ def fast_lowest(stiffness: sp.spmatrix, mass: np.ndarray, k: int,
     check_cancel(cancel)
     progress(0.0, f"ordering {n} unknowns (METIS)")
     order = cancellable(lambda: fill_reducing_order(stiffness, cancel), cancel)
-    progress(0.01, "factorizing L - σM (SuperLU)")
     # limited to one BLAS thread by the caller (e.g. two solves at once), it uses only one
     parallel = blas_threads() > 1
     if kernels is None:
         kernels = _choose_kernels(n)
+    # the kernels load with the first factorization: from numba's cache, or compiled there
+    # (seconds, on a fresh install), which the step then says
+    progress(0.01, "factorizing L - σM (SuperLU)" if not kernels or kernels_loaded() else
+             "factorizing L - σM (SuperLU) and loading the solver's kernels (compiled once)")
     # progress never goes back, even when a failed certificate asks for more
     shown = 0.03
     restart = None  # why the interior shift's basis was given up, if it was
