@@ -405,6 +405,12 @@ def test_class9_k_that_splits_a_repeated_eigenvalue_is_said(files, capsys):
     code, err = run(["descriptors", sphere, "--k", "2", "-o", files["dir"] / "s.npz"], capsys)
     assert code == 0
     assert "wksviewer: warning:" in err and "repeated eigenvalue" in err and "1 more beyond" in err
+    # the first of l = 2's five: the last two eigenvalues differ, the cut is still inside
+    for _ in range(2):  # computed, then read from the cache
+        code, err = run(["descriptors", sphere, "--k", "4", "-o", files["dir"] / "s.npz"],
+                        capsys)
+        assert code == 0
+        assert "repeated eigenvalue" in err and "1 of it here, 4 more beyond" in err
     for whole in ("3", "8"):  # the whole cluster: nothing to say
         code, err = run(["descriptors", sphere, "--k", whole, "-o", files["dir"] / "s.npz"],
                         capsys)

@@ -216,3 +216,28 @@ def test_sizes_are_read_and_written_in_the_same_units(monkeypatch):
     monkeypatch.setenv(LIMIT_ENV, "lots")
     with pytest.warns(CacheWarning, match="WKSVIEWER_CACHE_LIMIT: 'lots' is not a size"):
         assert size_limit() == DEFAULT_LIMIT
+
+
+def test_a_cached_spectrum_keeps_the_eigenvalue_after_its_last_and_one_without_it_reads(
+        tmp_path):
+    """The cache keeps the eigenvalue after the last one (it tells a k that cuts a repeated
+    eigenvalue at its first member); a file written before it was kept still reads."""
+    import json
+
+    from wksviewer.core.cache import read_spectrum
+
+    mesh = bumpy_ellipsoid(2)
+    first = compute_spectrum(mesh, 10, cache=tmp_path)
+    path = next(tmp_path.glob("*.npz"))
+    fields = read_spectrum(path, path.stem, mesh.hash, mesh.n_vertices)
+    reference = compute_spectrum(mesh, 11, cache=False)
+    np.testing.assert_allclose(fields["next_eval"], reference.evals[10], rtol=1e-8)
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    del meta["next_eval"]  # as written before
+    arrays["meta"] = np.str_(json.dumps(meta))
+    np.savez(path, **arrays)
+    assert read_spectrum(path, path.stem, mesh.hash, mesh.n_vertices)["next_eval"] is None
+    again = compute_spectrum(mesh, 10, cache=tmp_path)
+    np.testing.assert_array_equal(again.evals, first.evals)

@@ -121,7 +121,8 @@ def cache_key(mesh_hash: str, k: int, laplacian: str, solver: str,
 
 def read_spectrum(path: Path, key: str, mesh_hash: str, n_vertices: int) -> Optional[dict]:
     """The fields of a cached :class:`~wksviewer.core.spectrum.Spectrum` (all but
-    ``mesh_hash``), or None when the file is absent or unusable (a :class:`CacheWarning`
+    ``mesh_hash``) and ``next_eval``, the eigenvalue after the last one kept (None where the
+    file does not say), or None when the file is absent or unusable (a :class:`CacheWarning`
     says so; it is recomputed, never trusted)."""
     if not path.exists():
         return None
@@ -148,13 +149,23 @@ def read_spectrum(path: Path, key: str, mesh_hash: str, n_vertices: int) -> Opti
         fields = dict(evals=evals, evecs=evecs, mass=mass,
                       n_components=int(meta["n_components"]), laplacian=str(meta["laplacian"]),
                       laplacian_reason=str(meta["laplacian_reason"]),
-                      solver=str(meta["solver"]), area=float(meta["area"]))
+                      solver=str(meta["solver"]), area=float(meta["area"]),
+                      next_eval=_optional_float(meta.get("next_eval")))
     except Exception as exc:  # noqa: BLE001 - a corrupt or foreign file is never trusted
         _unusable(path, str(exc).strip().splitlines()[0] if str(exc).strip()
                   else type(exc).__name__)
         return None
     _touch(path)
     return fields
+
+
+def _optional_float(value) -> Optional[float]:
+    if value is None:
+        return None
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError("the eigenvalue after the last is not a positive number")
+    return value
 
 
 def _touch(path: Path) -> None:
@@ -170,13 +181,15 @@ def _unusable(path: Path, reason: str) -> None:
                                "the spectrum again"), stacklevel=4)
 
 
-def write_spectrum(path: Path, key: str, spectrum) -> None:
+def write_spectrum(path: Path, key: str, spectrum, next_eval: Optional[float] = None) -> None:
     """Write a spectrum to ``path`` atomically (a temporary file beside it, then a rename),
-    its eigenvectors as :data:`EVECS_DTYPE`; a folder that cannot be written gives a
-    :class:`CacheWarning`, not an error."""
+    its eigenvectors as :data:`EVECS_DTYPE`, with ``next_eval`` (the eigenvalue after its
+    last, if known); a folder that cannot be written gives a :class:`CacheWarning`, not an
+    error."""
     meta = json.dumps({"n_components": spectrum.n_components, "laplacian": spectrum.laplacian,
                        "laplacian_reason": spectrum.laplacian_reason, "solver": spectrum.solver,
-                       "area": spectrum.area})
+                       "area": spectrum.area,
+                       "next_eval": None if next_eval is None else float(next_eval)})
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_write(path, "wb") as out:

@@ -138,8 +138,9 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
         if cached is not None:
             if progress:
                 progress(1.0, "spectrum read from cache")
+            following = cached.pop("next_eval")
             spectrum = Spectrum(mesh_hash=mesh.hash, **cached)
-            _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian)
+            _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian, following)
             return spectrum
 
     check_cancel(cancel)
@@ -156,11 +157,13 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     mass = operators.mass[used] / area
     n_used = int(used.sum())
     c = operators.topology.n_components
-    want = min(k + c, n_used - 1)
+    # one pair more than kept: its eigenvalue says whether the last one kept repeats beyond
+    want = min(k + c + 1, n_used - 1)
     evals, evecs, solver_used = solve_lowest(stiffness, mass, want, solver=solver,
                                              progress=sub_progress(progress, 0.02, 1.0),
                                              cancel=cancel)
     nonzero = evals > ZERO_TOLERANCE * evals[-1]
+    following = float(evals[nonzero][k]) if nonzero.sum() > k else None
     evals, evecs = evals[nonzero][:k], evecs[:, nonzero][:, :k]
     # fix each sign so that the largest-magnitude entry is positive (deterministic pictures)
     peak = evecs[np.abs(evecs).argmax(axis=0), np.arange(evecs.shape[1])]
@@ -176,20 +179,29 @@ def compute_spectrum(mesh: Mesh, k: int = 300, *, laplacian: str = "auto", solve
     spectrum = Spectrum(evals, full, full_mass, c, operators.laplacian, operators.reason,
                         solver_used, mesh.hash, area)
     if folder is not None:
-        write_spectrum(path, key, spectrum)
+        write_spectrum(path, key, spectrum, following)
         if cache is True:  # the user's cache folder is capped; a folder given is the caller's
             prune(folder, size_limit(), keep=[path])
-    _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian)
+    _warn_if_cut_in_a_cluster(spectrum, mesh, k, laplacian, following)
     return spectrum
 
 
-def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian: str) -> None:
-    """A :class:`ClusterWarning` when the last eigenvalue repeats beyond the k returned. Only a
-    repeated last eigenvalue (a symmetric shape) is looked at further: then Sylvester's inertia
-    of ``L − σM`` just above it counts the eigenvalues below σ (one factorization)."""
+def _warn_if_cut_in_a_cluster(spectrum: Spectrum, mesh: Mesh, k: int, laplacian: str,
+                              following: Optional[float] = None) -> None:
+    """A :class:`ClusterWarning` when the last eigenvalue repeats beyond the k returned:
+    when ``following`` (the eigenvalue after the last, if known) equals it, the last one being
+    the first of its cluster or not; where it is not known (a spectrum cached before it was
+    kept), when the last eigenvalue repeats the one before. Sylvester's inertia of ``L − σM``
+    just above it then counts the eigenvalues below σ (one factorization)."""
     evals = spectrum.evals
-    if spectrum.k < k or evals.size < 2 or evals[-1] - evals[-2] > DEGENERATE_RTOL * evals[-1]:
-        return  # the mesh gave all it has, or the last eigenvalue stands apart
+    if spectrum.k < k or evals.size < 1:
+        return  # the mesh gave all it has
+    last = float(evals[-1])
+    if following is not None:
+        if following - last > DEGENERATE_RTOL * following:
+            return  # the cluster of the last eigenvalue ends with it
+    elif evals.size < 2 or last - evals[-2] > DEGENERATE_RTOL * last:
+        return  # the last eigenvalue stands apart from the one before (nothing known beyond)
     from .eigen.fast import CertificationError, count_below, fill_reducing_order
     first, _ = eigenvalue_cluster(evals, evals.size - 1, rtol=DEGENERATE_RTOL)
     operators = build_operators(mesh, spectrum.laplacian if laplacian == "auto" else laplacian)
