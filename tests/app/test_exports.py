@@ -284,3 +284,30 @@ def test_the_cache_dialog_shows_clears_and_caps(make_window, qtbot, tmp_path, mo
     assert (folder / "mine.txt").read_text() == "a user's file"
     assert not dialog.clear_button.isEnabled()
     dialog.close()
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_an_export_cancelled_at_its_last_rows_leaves_the_old_file(tmp_path, suffix):
+    """Cancel pressed while the last rows are written: the old file stays (the write checked
+    cancel only before each chunk, then replaced the file: stranger F10), and a long table is
+    written in several chunks, each a chance to stop."""
+    from wksviewer.app.exports import Table, write_table
+    from wksviewer.core.progress import Cancelled
+
+    path = tmp_path / f"old{suffix}"
+    path.write_bytes(b"old")
+    table = Table("descriptors", {"vertex": np.arange(8000), "wks": np.ones((8000, 100))})
+    reports = []
+
+    def cancel():
+        if suffix == ".csv":  # pressed once the last rows are out (no check came after them)
+            return bool(reports) and reports[-1] >= 1.0
+        # pressed while the archive is written (one call, checked when it is done)
+        return any(p.name != path.name for p in tmp_path.iterdir())
+
+    with pytest.raises(Cancelled):
+        write_table(path, table, progress=lambda f, m: reports.append(f), cancel=cancel)
+    assert path.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+    if suffix == ".csv":
+        assert len(reports) >= 4  # 800k values: several chunks

@@ -183,6 +183,31 @@ def test_a_thread_jobs_warning_comes_out_as_warned_and_others_print_as_before(qt
     assert any("on the main thread" in str(w.message) for w in recwarn)
 
 
+@pytest.mark.parametrize("writes", [False, True])
+def test_a_result_after_cancel_is_dropped_unless_it_was_a_file_written(qtbot, writes):
+    """A computation finished after Cancel is dropped (the state stays as it was); an export
+    that wrote its file before it saw the cancel says it succeeded: the file is there."""
+    from wksviewer.app.workers import ThreadJob
+
+    started, go_on = threading.Event(), threading.Event()
+
+    def work(progress, cancel):
+        started.set()
+        go_on.wait(5)
+        return "written"
+
+    job = ThreadJob("export", work, writes=writes)
+    results = []
+    job.succeeded.connect(results.append)
+    with qtbot.waitSignal(job.finished, timeout=5000):
+        job.start()
+        assert started.wait(5)
+        job.cancel()
+        go_on.set()
+    assert job.outcome == ("succeeded" if writes else "cancelled")
+    assert results == (["written"] if writes else [])
+
+
 def test_the_solver_process_runs_below_the_window(meshes):
     """The child lowers its own priority (os.nice) as it starts, so the window stays smooth."""
     import os

@@ -58,6 +58,26 @@ def test_a_write_that_fails_midway_leaves_the_old_file_and_no_temporary(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
 
 
+def test_a_cancel_asked_while_the_last_part_was_written_leaves_the_old_file(tmp_path):
+    """A job's cancel that comes after its last check, while the file's end is written, must
+    not be followed by the new file replacing the old one (stranger F10: 5 of 5 CSV exports
+    cancelled at once replaced the file)."""
+    from wksviewer.core.progress import Cancelled
+
+    path = tmp_path / "out.txt"
+    path.write_text("the good old content\n")
+    asked = []
+    with pytest.raises(Cancelled):
+        with atomic_write(path, "w", lambda: bool(asked)) as out:
+            out.write("all of the new")
+            asked.append(True)  # Cancel pressed now
+    assert path.read_text() == "the good old content\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+    with atomic_write(path, "w", lambda: False) as out:
+        out.write("new")
+    assert path.read_text() == "new"
+
+
 def test_a_finished_write_replaces_the_file_keeping_its_mode_and_writes_through_a_link(tmp_path):
     path = tmp_path / "out.txt"
     path.write_text("old\n")

@@ -337,7 +337,7 @@ class ExportMenu:
         inputs = session_inputs(window.session)
         job = ThreadJob(f"export {table.name}",
                         lambda progress, cancel: write_table(path, table, inputs, progress, cancel),
-                        parent=window)
+                        parent=window, writes=True)
         job.succeeded.connect(lambda written: window.show_message(f"saved {written}"))
         job.failed.connect(lambda text: window.show_error(f"{path}: {text}"))
         window.run_job(job, f"exporting {table.name}")

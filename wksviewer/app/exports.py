@@ -48,8 +48,8 @@ EXPORTS = {
 }
 #: The table formats, by suffix.
 EXPORT_FORMATS = (".csv", ".npz")
-#: Rows written between two progress reports (and cancel checks).
-_CHUNK = 20000
+#: Values (rows × columns) written between two progress reports (and cancel checks).
+_CHUNK = 200_000
 
 
 class ExportUnavailable(ValueError):
@@ -261,7 +261,7 @@ def write_table(path, table: Table, inputs=(), progress: Optional[ProgressFn] = 
         arrays = dict(table.arrays if table.arrays is not None else table.columns)
         for key, value in table.notes.items():
             arrays.setdefault(key, np.str_(value))
-        with atomic_write(path, "wb") as out:
+        with atomic_write(path, "wb", cancel) as out:
             np.savez(out, **arrays)
         if progress:
             progress(1.0, f"wrote {path.name}")
@@ -278,14 +278,15 @@ def write_table(path, table: Table, inputs=(), progress: Optional[ProgressFn] = 
             column = column[:, None]
         blocks.append(column)
     n = table.n_rows
-    with atomic_write(path, "w", encoding="utf-8", newline="\n") as out:
+    chunk = max(1, _CHUNK // max(len(names), 1))
+    with atomic_write(path, "w", cancel, encoding="utf-8", newline="\n") as out:
         out.write(f"# {table.name}, written by wksviewer\n")
         for key, value in table.notes.items():
             out.write(f"# {key}: {value}\n")
         out.write(",".join(names) + "\n")
-        for start in range(0, n, _CHUNK):
+        for start in range(0, n, chunk):
             check_cancel(cancel)
-            stop = min(start + _CHUNK, n)
+            stop = min(start + chunk, n)
             rows = [b[start:stop] for b in blocks]
             _write_rows(out, rows, formats)
             if progress:

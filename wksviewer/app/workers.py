@@ -117,6 +117,9 @@ class Job(QObject):
         The slot it fills (loads) or was started for (spectra).
     mesh_hash : str or None
         The mesh it works on (spectra).
+    writes : bool
+        Its work ends by writing a file (an export): a result that arrives after Cancel was
+        written, and is reported as succeeded. Other jobs' late results are dropped.
     """
 
     progressed = Signal(float, str)
@@ -132,9 +135,11 @@ class Job(QObject):
     _finish_from_worker = Signal(str, object)
 
     def __init__(self, label: str, kind: JobKind = JobKind.OTHER, slot: Optional[int] = None,
-                 mesh_hash: Optional[str] = None, parent: Optional[QObject] = None):
+                 mesh_hash: Optional[str] = None, parent: Optional[QObject] = None,
+                 writes: bool = False):
         super().__init__(parent)
         self.label = label
+        self.writes = writes
         self.kind = kind
         self.slot = slot
         self.mesh_hash = mesh_hash
@@ -163,7 +168,7 @@ class Job(QObject):
 
     @Slot(str, object)
     def _relay_finish(self, outcome: str, payload) -> None:
-        if outcome == "succeeded" and self._cancel.is_set():
+        if outcome == "succeeded" and self._cancel.is_set() and not self.writes:
             outcome = "cancelled"  # a result that arrives after Cancel is dropped
         self._outcome = outcome
         self._running = False
@@ -267,8 +272,8 @@ class ThreadJob(Job):
 
     def __init__(self, label: str, work: Callable, kind: JobKind = JobKind.OTHER,
                  slot: Optional[int] = None, mesh_hash: Optional[str] = None,
-                 parent: Optional[QObject] = None):
-        super().__init__(label, kind, slot, mesh_hash, parent)
+                 parent: Optional[QObject] = None, writes: bool = False):
+        super().__init__(label, kind, slot, mesh_hash, parent, writes)
         self._work = work
 
     def _body(self):

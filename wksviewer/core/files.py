@@ -17,6 +17,8 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Iterable, Iterator, Optional
 
+from .progress import CancelFn, check_cancel
+
 __all__ = ["OutputError", "TEMPORARY_PREFIX", "atomic_write", "write_atomic", "check_output",
            "same_file"]
 
@@ -104,16 +106,20 @@ def _umask() -> int:
 
 
 @contextlib.contextmanager
-def atomic_write(path, mode: str = "wb", **open_arguments) -> Iterator:
+def atomic_write(path, mode: str = "wb", cancel: Optional[CancelFn] = None,
+                 **open_arguments) -> Iterator:
     """``with atomic_write(path) as handle:`` write to ``handle``; at the end of the block the
     file replaces ``path`` in one rename. An exception (or Ctrl-C) inside the block removes the
-    temporary file and leaves ``path`` as it was."""
+    temporary file and leaves ``path`` as it was, and so does a ``cancel`` that is true at the
+    end of the block (:class:`~wksviewer.core.progress.Cancelled` is raised): a cancel asked
+    while the last part was written still leaves the old file."""
     path = Path(path)
     target = path.resolve() if path.is_symlink() else path
     handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=TEMPORARY_PREFIX + target.name + ".")
     try:
         with os.fdopen(handle, mode, **open_arguments) as out:
             yield out
+            check_cancel(cancel)
             out.flush()
             os.fsync(out.fileno())
         os.chmod(temporary, _permissions(target))
