@@ -15,6 +15,17 @@ __all__ = ["JobBar", "WARNING_MS"]
 WARNING_MS = 15000
 #: The status bar's message from Cancel until the last job has ended.
 CANCELLING = "Cancelling…"
+#: Characters of the jobs' line in the status bar, and the fewest one job is given of them.
+LINE_LENGTH = 150
+MIN_SHARE = 40
+
+
+def _shortened(text: str, length: int) -> str:
+    """``text`` in at most ``length`` characters: its start and its end, "…" between."""
+    if len(text) <= length:
+        return text
+    head = min(32, length // 2)
+    return text[:head] + "…" + text[len(text) - (length - head - 1):]
 
 
 class JobBar:
@@ -72,8 +83,12 @@ class JobBar:
             return
         fraction = sum(j.fraction for j in running) / len(running)
         self.progress_bar.setValue(int(1000 * fraction))
-        text = " · ".join(f"{j.label}{': ' + j.message if j.message else ''}" for j in running)
-        self.progress_label.setText(text[:140])
+        parts = [f"{j.label}{': ' + j.message if j.message else ''}" for j in running]
+        # each job its share of the line, shortened in the middle: its name's start and its
+        # step's end stay readable (one cut at 140 characters hid B's whole job behind A's)
+        share = max(MIN_SHARE, LINE_LENGTH // len(parts) - 3)
+        self.progress_label.setText(" · ".join(_shortened(part, share) for part in parts))
+        self.progress_label.setToolTip("\n".join(parts))
 
     def cancel_all(self) -> None:
         """Cancel every running job; what is on screen stays."""
