@@ -512,7 +512,7 @@ class Session:
         if current.mesh is None:
             return f"{name} holds no mesh"
         if current.spectrum is None:
-            return f"{name} has no spectrum yet; the pick waits until it is computed"
+            return f"{name} has no spectrum yet"
         return self.descriptors_problem or f"{name} has no descriptors"
 
     def clear_pick(self) -> None:

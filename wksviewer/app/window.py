@@ -31,6 +31,7 @@ from ..core.correspondence import Correspondence, CorrespondenceError
 from ..core.distance import defer_kernels
 from .session import SLOT_NAMES, Session
 from .sources import FileSource, Loaded, MeshSource, ShapeSource, load_source
+from .waiting_pick import WaitingPick
 from .workers import (PAIR_THREADS, DescriptorRunner, Job, JobKind, ThreadJob, spectrum_job,
                       warm_kernels)
 
@@ -296,6 +297,8 @@ class MainWindow(QMainWindow):
 
     def _connect_session(self) -> None:
         s = self.session
+        #: a click on a mesh whose spectrum is being computed, picked once it is in
+        self.waiting_pick = WaitingPick(s, self._computing_spectrum)
         s.mesh_changed.connect(self._on_mesh_changed)
         s.spectrum_changed.connect(lambda slot: self._update_titles())
         s.descriptors_changed.connect(self._on_descriptors_changed)
@@ -486,6 +489,9 @@ class MainWindow(QMainWindow):
         job.succeeded.connect(self._on_spectrum)
         job.failed.connect(self.show_error)
         job.cancelled.connect(lambda mesh=mesh, k=k: self._on_spectrum_cancelled(mesh, k))
+        # a click that waits for this spectrum waits no more when it does not come
+        for ended in (job.failed, job.cancelled):
+            ended.connect(lambda *_, mesh=mesh: self.waiting_pick.drop(mesh))
         return self.run_job(job)
 
     def _on_spectrum_cancelled(self, mesh, k: int) -> None:
@@ -597,11 +603,15 @@ class MainWindow(QMainWindow):
     # ================================================================ pick, errors, pictures
 
     def _on_scene_pick(self, slot: int, vertex: int) -> None:
-        reason = self.session.not_ready_reason(slot)
-        if reason is not None:
-            self.show_message(reason, 8000)
-            return
-        self.session.set_pick(slot, vertex)
+        message = self.waiting_pick.request(slot, vertex)
+        if message is not None:
+            self.show_message(message, 8000)
+
+    def _computing_spectrum(self, slot: int) -> bool:
+        mesh = self.session.slots[slot].mesh
+        return mesh is not None and any(
+            job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
+            for job in self.jobs)
 
     def show_message(self, text: str, timeout_ms: int = 5000) -> None:
         """A passing note in the status bar."""
