@@ -39,21 +39,29 @@ def pair(make_window, qtbot):
 
 
 def test_a_pick_that_cannot_happen_says_the_real_reason(make_window, qtbot):
-    # a one-triangle B has one eigenvalue, far above A's: the spectra share no range
+    # a one-triangle B has one eigenvalue, far above A's: the spectra share no range; A keeps
+    # its descriptors alone (stranger F4: A lost its colors, and the files were not named)
     window = make_window(session=Session(Parameters(n_eigenpairs=K)), docks=VIEWER_DOCKS)
     window.put_mesh(0, ShapeSource(shapes.sphere(2)))
     window.put_mesh(1, ShapeSource(_triangle()))
     qtbot.waitUntil(lambda: all(s.spectrum is not None for s in window.session.slots)
                     and not window.jobs, timeout=30000)
-    assert window.session.descriptors is None
-    # the failure itself reached the dialog and the status bar, not only the log
-    assert "share no eigenvalue range" in window.last_error
+    session = window.session
+    assert session.slots[0].ready and not session.slots[1].ready
+    # the failure itself reached the dialog and the status bar, not only the log, and names
+    # the meshes
+    for text in (window.last_error, session.descriptors_problem):
+        assert "share no eigenvalue range" in text and "B's spectrum has only one" in text
+        assert "B (one triangle)" in text and "A (" in text and "is shown alone" in text
     assert window.error_dialog.isVisible()
     settle(qtbot, window)
     click_vertex(qtbot, window, 0, visible_vertex(window, 0))
+    qtbot.waitUntil(lambda: session.pick is not None, timeout=5000)
+    assert session.distances[0] is not None and session.distances[1] is None
+    window.scene.on_pick(1, 0)  # what a click on B calls
     message = window.statusBar().currentMessage()
     assert "share no eigenvalue range" in message and "no spectrum yet" not in message
-    assert window.session.pick is None
+    assert session.pick.slot == 0
 
 
 def test_every_error_of_a_burst_stays_in_the_dialog(make_window, qtbot, tmp_path, meshes):

@@ -737,12 +737,34 @@ class Session:
                 descriptors = fast_descriptors([self.slots[i] for i in ready], self.parameters,
                                                grid)
             except ValueError as exc:  # e.g. spectra that share no eigenvalue range
-                problem = f"no descriptors: {exc}"
+                problem = f"no descriptors for {self._names(ready)}: {exc}"
+                # one mesh's spectrum may be the trouble (a few vertices: one eigenvalue):
+                # the other keeps its descriptors, alone
+                ready, descriptors = self._descriptors_alone(ready, grid)
+                if descriptors is not None:
+                    problem += f"; {self._names(ready)} is shown alone"
             else:
                 self._keep_descriptors(_descriptor_key(
                     self._descriptor_epoch, ready, self.parameters,
                     [self.slots[i].spectrum for i in ready], grid), grid, descriptors)
         self._apply_descriptors(ready, descriptors, problem)
+
+    def _names(self, slots) -> str:
+        """"A (its file name)" and "B (…)" of ``slots``, in words."""
+        return " and ".join(f"{SLOT_NAMES[i]} ({self.slots[i].mesh.name})" for i in slots)
+
+    def _descriptors_alone(self, ready, grid):
+        """(slots, descriptors) of the one slot of ``ready`` whose descriptors can be computed
+        without the other, or (ready, None)."""
+        if len(ready) < 2:
+            return ready, None
+        alone = []
+        for i in ready:
+            try:
+                alone.append(((i,), fast_descriptors([self.slots[i]], self.parameters, grid)))
+            except ValueError:
+                continue
+        return alone[0] if len(alone) == 1 else (ready, None)
 
     def _cached_descriptors(self, key, grid) -> Optional[Descriptors]:
         entry = self._descriptor_cache.get(key)
@@ -784,7 +806,7 @@ class Session:
         for current in self.slots:
             current.values32 = None
         self.descriptors = descriptors
-        self.descriptors_problem = problem if descriptors is None else None
+        self.descriptors_problem = problem
         self._columns = {}
         if descriptors is not None:
             self.counts["descriptors"] += 1
