@@ -133,3 +133,31 @@ def test_shortcuts_work_from_a_floated_dock(pair, qtbot):
     qtbot.waitUntil(lambda: [s.mesh.name for s in window.session.slots] == names[::-1],
                     timeout=3000)
     steer.setFloating(False)
+
+
+def test_cancelled_spectra_are_all_named_and_reload_computes_them_even_for_shapes(
+        make_window, qtbot, tmp_path, monkeypatch):
+    """Both spectra cancelled: both meshes named (stranger F2: only the last one was); a mesh
+    made in the session (a shape, a perturbed copy) has no file to read again, and Reload
+    still computes its missing spectrum (stranger F12: it said so and did not)."""
+    from wksviewer.app.workers import JobKind
+
+    monkeypatch.setenv("WKSVIEWER_CACHE_DIR", str(tmp_path / "cache"))
+    window = make_window(session=Session(Parameters(n_eigenpairs=300)), docks=VIEWER_DOCKS)
+    window.put_mesh(0, ShapeSource(shapes.sphere(4)))
+    window.put_mesh(1, ShapeSource(shapes.ellipsoid(subdivisions=4)))
+
+    def spectra():
+        return [j for j in window.jobs if j.kind is JobKind.SPECTRUM and j.running]
+
+    qtbot.waitUntil(lambda: len(spectra()) == 2, timeout=20000)
+    window.job_bar.cancel_all()
+    qtbot.waitUntil(lambda: not spectra(), timeout=30000)
+    qtbot.wait(50)
+    message = window.statusBar().currentMessage()
+    assert "A (" in message and "B (" in message and "spectra cancelled" in message
+    assert "Reload (F5) computes them again" in message
+    assert all(s.spectrum is None for s in window.session.slots)
+    window.reload()
+    qtbot.waitUntil(lambda: all(s.spectrum is not None for s in window.session.slots),
+                    timeout=60000)

@@ -501,12 +501,21 @@ class MainWindow(QMainWindow):
         if any(job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
                for job in self.jobs):
             return
-        text = f"{mesh.name}: spectrum cancelled; Reload (F5) computes it again"
         s = self.session
         held = [slot.full_spectrum.k for slot in s.slots if slot.full_spectrum is not None]
         if held and s.parameters.n_eigenpairs > max(held) and \
                 any(slot.mesh is not None and slot.mesh.hash == mesh.hash for slot in s.slots):
             s.set_parameters(n_eigenpairs=max(held))
+        # what is missing now, whichever job's cancel came last (both: both named)
+        missing = [f"{SLOT_NAMES[i]} ({current.mesh.name})" for i, current in enumerate(s.slots)
+                   if current.full_spectrum is None and current.mesh is not None
+                   and not self._computing_spectrum(i)]
+        if missing:
+            text = (f"{' and '.join(missing)}: spectr{'a' if len(missing) > 1 else 'um'} "
+                    "cancelled; Reload (F5) computes "
+                    f"{'them' if len(missing) > 1 else 'it'} again")
+        else:
+            text = f"{mesh.name}: {k} eigenpairs cancelled"
         if held and k > s.parameters.n_eigenpairs:
             text += f"; N is back to {s.parameters.n_eigenpairs}, the eigenpairs there are"
         self.show_message(text, 8000)
@@ -549,10 +558,15 @@ class MainWindow(QMainWindow):
                           "band" + ("" if changed else " (already in use)"))
 
     def reload(self) -> None:
-        """Read both files again (and recompute what changed)."""
+        """Read both files again (and recompute what changed); a mesh made in the session (a
+        perturbed copy, a shape) gets the spectrum it lacks (a cancelled one)."""
         for slot, current in enumerate(self.session.slots):
             if current.path:  # a file, or a perturbed copy read from one
                 self.put_mesh(slot, current.source)
+        for slot, current in enumerate(self.session.slots):
+            if not current.path and self.session.needs_spectrum(slot) and \
+                    not self._computing_spectrum(slot):
+                self.start_spectrum(slot)
 
     def swap(self) -> None:
         self.session.swap()
