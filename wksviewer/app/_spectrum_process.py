@@ -28,12 +28,13 @@ import dataclasses
 import multiprocessing
 import os
 import queue as queue_module
-import re
 import time
 import warnings
 from typing import NamedTuple, Optional
 
 import numpy as np
+
+from ..core.progress import step_of
 
 EVECS_FILE = "evecs.npy"
 #: How much lower than the window the solver process runs (``os.nice``).
@@ -57,11 +58,6 @@ def receive(light, path: str):
     """The parent's side: the spectrum ``light`` with its eigenvectors read from ``path``."""
     evecs = np.load(path, allow_pickle=False)
     return dataclasses.replace(light, evecs=evecs)
-
-
-def step_of(message: str) -> str:
-    """A progress message without its numbers: the step it says (a step's counts change)."""
-    return re.sub(r"\d+", "#", message)
 
 
 def spectrum_child(queue, mesh, k: int, cache, folder: str, threads=None) -> None:

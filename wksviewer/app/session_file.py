@@ -277,8 +277,9 @@ def read_session(path) -> SavedSession:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise SessionFileError(f"{path}: not a session file (not JSON: {exc.msg} at line "
-                               f"{exc.lineno})") from None
+        # (json's own words may end in "at", as "Unterminated string starting at")
+        raise SessionFileError(f"{path}: not a session file (not JSON, line {exc.lineno}, "
+                               f"column {exc.colno}: {exc.msg})") from None
     if not isinstance(data, dict) or _KEY not in data:
         raise SessionFileError(f"{path}: not a wksviewer session file (no {_KEY!r} key)")
     if data[_KEY] != SESSION_VERSION:

@@ -8,6 +8,8 @@ import time
 from pathlib import Path
 from typing import Optional
 
+from ..core.progress import step_of
+
 __all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "check_spectrum_options",
            "add_margin_argument", "margin_of", "check_range", "load_spectra", "output_path",
            "write_output", "K_RANGE"]
@@ -35,7 +37,10 @@ class TextProgress:
         percent = int(round(100 * min(max(fraction, 0.0), 1.0)))
         step = 1 if self._tty else 10
         if percent // step == self._last[0] // step and (self._tty or percent < 100):
-            if not self._tty or message == self._last[1]:
+            # a log (no terminal) gets a line per tenth and per new step (the steps below
+            # 10 %, ordering, factorizing, were not said at all); a terminal every change
+            if message == self._last[1] or not self._tty and step_of(message) == step_of(
+                    self._last[1]):
                 return
         self._last = (percent, message)
         filled = int(self.width * percent / 100)

@@ -44,7 +44,8 @@ def register(sub) -> None:
         "perturb", help="make a perturbed copy of a mesh (SHREC 2010 kinds) with its ground truth",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Apply one of SHREC 2010's transformation classes at strength 1 (mild) to 5 "
-        "(strong). Writes OUT (its vertex order is the map's order) and OUT.gt.txt beside it: "
+        "(strong). Writes OUT (its vertex order is the map's order) and its map beside it (OUT "
+        "with the suffix .gt.txt: p.ply, p.gt.txt): "
         "one line per vertex of OUT, the index of the vertex of IN it came from (-1: none).",
         epilog="kinds:\n" + kinds_text() + "\n\n" + textwrap.fill(
             "isometry is not a transformation this command makes: open another pose of the same "
@@ -57,7 +58,8 @@ def register(sub) -> None:
                    help="1 (mildest) to 5 (strongest), default 3")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("-o", "--output", metavar="OUT",
-                   help="output mesh (.ply, .obj or .off); the map goes to OUT.gt.txt")
+                   help="output mesh (.ply, .obj or .off); the map goes beside it, its suffix "
+                        "made .gt.txt (p.ply: p.gt.txt)")
     p.set_defaults(run=run)
 
 

@@ -7,9 +7,11 @@ enough to stop within a second, raising :class:`Cancelled`.
 
 from __future__ import annotations
 
+import re
 from typing import Callable, Optional
 
-__all__ = ["Cancelled", "ProgressFn", "CancelFn", "check_cancel", "sub_progress", "no_progress"]
+__all__ = ["Cancelled", "ProgressFn", "CancelFn", "check_cancel", "sub_progress", "no_progress",
+           "step_of"]
 
 ProgressFn = Callable[[float, str], None]
 CancelFn = Callable[[], bool]
@@ -17,6 +19,12 @@ CancelFn = Callable[[], bool]
 
 class Cancelled(Exception):
     """The user asked a running computation to stop."""
+
+
+def step_of(message: str) -> str:
+    """A progress message without its numbers: the step it names (its counts change while it
+    runs). Those who show progress thin a step's messages, never a new step."""
+    return re.sub(r"\d+", "#", message)
 
 
 def no_progress(fraction: float, message: str = "") -> None:
