@@ -183,8 +183,10 @@ def test_an_export_over_an_input_is_refused(picked, qtbot, tmp_path, meshes):
     assert not window.export_menu.export_ply(0, str(tmp_path / "a.obj"))
     assert "written as .ply" in window.last_error
     window.error_dialog.close()
-    assert window.export_menu.export("distances", str(tmp_path / "d.txt")) is not None
-    qtbot.waitUntil(lambda: "cannot write .txt" in (window.last_error or ""), timeout=10000)
+    # a suffix no export has: refused before any job starts, the path said once (F14)
+    assert window.export_menu.export("distances", str(tmp_path / "d.txt")) is None
+    assert "cannot write .txt" in window.last_error
+    assert window.last_error.count("d.txt") == 1
     window.error_dialog.close()
     assert {key: meshes[key].read_bytes() for key in ("a", "b")} == before
     assert not (tmp_path / "d.txt").exists()

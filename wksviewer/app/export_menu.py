@@ -339,7 +339,8 @@ class ExportMenu:
                         lambda progress, cancel: write_table(path, table, inputs, progress, cancel),
                         parent=window, writes=True)
         job.succeeded.connect(lambda written: window.show_message(f"saved {written}"))
-        job.failed.connect(lambda text: window.show_error(f"{path}: {text}"))
+        job.failed.connect(lambda text: window.show_error(
+            text if str(path) in text else f"{path}: {text}"))
         window.run_job(job, f"exporting {table.name}")
         if wait:
             job.wait()

@@ -92,9 +92,19 @@ def session_inputs(session) -> list[str]:
 
 
 def check_export_path(path, session) -> Path:
-    """``path`` as a Path if an export may be written there; else :class:`OutputError` (it is
-    one of :func:`session_inputs`, a folder, or in a folder that cannot be written)."""
-    return check_output(path, session_inputs(session))
+    """``path`` as a Path if an export may be written there; else :class:`OutputError` (one
+    of :func:`session_inputs`, a folder, in a folder that cannot be written, or a suffix other
+    than :data:`EXPORT_FORMATS`)."""
+    checked = check_output(path, session_inputs(session))  # (an input: that first)
+    _check_format(checked)
+    return checked
+
+
+def _check_format(path: Path) -> None:
+    suffix = path.suffix.lower()
+    if suffix not in EXPORT_FORMATS:
+        raise OutputError(f"{path}: cannot write {suffix or 'a file without an extension'}; "
+                          f"use {' or '.join(EXPORT_FORMATS)}")
 
 
 def unavailable_reason(session, what: str) -> Optional[str]:
@@ -252,12 +262,9 @@ def write_table(path, table: Table, inputs=(), progress: Optional[ProgressFn] = 
         A suffix other than :data:`EXPORT_FORMATS`, or a path :func:`check_output` refuses.
     """
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in EXPORT_FORMATS:
-        raise OutputError(f"{path}: cannot write {suffix or 'a file without an extension'}; "
-                          f"use {' or '.join(EXPORT_FORMATS)}")
+    _check_format(path)
     check_output(path, inputs)
-    if suffix == ".npz":
+    if path.suffix.lower() == ".npz":
         arrays = dict(table.arrays if table.arrays is not None else table.columns)
         for key, value in table.notes.items():
             arrays.setdefault(key, np.str_(value))
