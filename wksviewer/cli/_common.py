@@ -3,6 +3,9 @@ spectra, and checks of output paths. Command modules import this; it imports no 
 
 from __future__ import annotations
 
+import contextlib
+import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -12,7 +15,7 @@ from ..core.progress import step_of
 
 __all__ = ["CommandError", "TextProgress", "add_spectrum_arguments", "check_spectrum_options",
            "add_margin_argument", "margin_of", "check_range", "load_spectra", "output_path",
-           "write_output", "K_RANGE"]
+           "write_output", "write_outputs", "K_RANGE"]
 
 #: --k: the eigenpairs a command may ask for (fewer are computed where a mesh has fewer).
 K_RANGE = (1, 10000)
@@ -191,6 +194,41 @@ def output_path(path, option: str, inputs=(), others=(), suffix: str = "") -> Op
         if other is not None and same_file(path, other):
             raise CommandError(f"{path}: is also the output {other}; give two files ({option})")
     return path
+
+
+def write_outputs(outputs, report: bool = True) -> None:
+    """Write several outputs as one (a mesh and its map, a table and its plot): ``outputs``
+    are ``(path, write)`` pairs as for :func:`write_output`; each is written to a temporary
+    file beside it, and only when all are written are they renamed into place, so an error or
+    Ctrl-C on the way leaves every old file as it was (not a new table beside an old plot, or
+    a new mesh beside its old map); with ``report``, ``wrote PATH`` for each."""
+    from ..core.files import TEMPORARY_PREFIX
+
+    staged = []
+    try:
+        for path, write in outputs:
+            # the real suffix last: writers choose the format by it (matplotlib does)
+            temporary = path.with_name(f"{TEMPORARY_PREFIX}{path.stem}.{os.getpid()}"
+                                       f"{path.suffix}")
+            staged.append((temporary, path))
+            try:
+                write(temporary)
+            except OSError as exc:
+                raise CommandError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        for temporary, path in staged:
+            try:
+                if path.exists():  # an old file's mode is kept, as atomic_write keeps it
+                    shutil.copymode(path, temporary)
+                os.replace(temporary, path)
+            except OSError as exc:
+                raise CommandError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        for temporary, _ in staged:
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+    if report:
+        for _, path in staged:
+            print(f"wrote {path}", file=sys.stderr)
 
 
 def write_output(path: Path, write, what: str = "", report: bool = True) -> None:

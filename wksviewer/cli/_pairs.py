@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 
 from ._cluster import DaskCluster, add_cluster_arguments, check_cluster_arguments, run_jobs
-from ._common import CommandError, TextProgress, margin_of, output_path, write_output
+from ._common import CommandError, TextProgress, margin_of, output_path, write_outputs
 
 __all__ = ["add_pairs_arguments", "run_pairs"]
 
@@ -119,8 +119,7 @@ def run_pairs(args, kinds, references) -> int:
     print(pairs_table(evaluations, described))
     if failed:
         print(f"({len(failed)} of {len(pairs)} pairs failed and are not in the table)")
-    if table is not None:
-        write_output(table, lambda path: write_pairs_csv(results, path))
-    if plot is not None:
-        write_output(plot, lambda path: plot_mean_curves(evaluations, path))
+    write_outputs([(path, write) for path, write in (
+        (table, lambda path: write_pairs_csv(results, path)),
+        (plot, lambda path: plot_mean_curves(evaluations, path))) if path is not None])
     return 1 if failed else 0

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ._common import (CommandError, TextProgress, add_margin_argument, add_spectrum_arguments,
                       check_range, check_spectrum_options, load_spectra, margin_of, output_path,
-                      write_output)
+                      write_outputs)
 from ._pairs import add_pairs_arguments, run_pairs
 
 __all__ = ["register", "run"]
@@ -129,8 +129,7 @@ def run(args) -> int:
         raise CommandError(f"{args.mesh_a}: {exc}") from None
     bar.done()
     print(evaluation.summary())
-    if table is not None:
-        write_output(table, lambda path: write_csv(evaluation, path))
-    if plot is not None:
-        write_output(plot, lambda path: plot_evaluation(evaluation, path))
+    write_outputs([(path, write) for path, write in (
+        (table, lambda path: write_csv(evaluation, path)),
+        (plot, lambda path: plot_evaluation(evaluation, path))) if path is not None])
     return 0

@@ -16,7 +16,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from ._common import CommandError, TextProgress, check_range, output_path, write_output
+from ._common import CommandError, TextProgress, check_range, output_path, write_outputs
 
 __all__ = ["register", "run", "kinds_text"]
 
@@ -106,9 +106,10 @@ def run(args) -> int:
         raise CommandError(message if message.startswith(str(args.mesh)) else
                            f"{args.mesh}: {message}") from None
     bar.done(result.summary)
-    write_output(output, lambda path: write_mesh(path, result.mesh), report=False)
-    write_output(truth_path, lambda path: write_ground_truth(path, result.ground_truth),
-                 report=False)
+    # the mesh and its map together: never a new mesh beside an old map
+    write_outputs([(output, lambda path: write_mesh(path, result.mesh)),
+                   (truth_path, lambda path: write_ground_truth(path, result.ground_truth))],
+                  report=False)
     mapped = int((result.ground_truth >= 0).sum())
     print(f"wrote {output}: {result.mesh.n_vertices} vertices, {result.mesh.n_faces} faces; "
           f"{truth_path}: {mapped} of {result.mesh.n_vertices} vertices mapped to {args.mesh}",
