@@ -498,8 +498,7 @@ class MainWindow(QMainWindow):
         """A spectrum of ``k`` eigenpairs was cancelled. If N asks for more than the slots
         have, N goes back to what is in use, so the N box never shows a value the descriptors
         do not use (unless another job for this mesh replaced the cancelled one)."""
-        if any(job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
-               for job in self.jobs):
+        if self._computing(mesh):
             return
         s = self.session
         held = [slot.full_spectrum.k for slot in s.slots if slot.full_spectrum is not None]
@@ -623,9 +622,12 @@ class MainWindow(QMainWindow):
 
     def _computing_spectrum(self, slot: int) -> bool:
         mesh = self.session.slots[slot].mesh
-        return mesh is not None and any(
-            job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
-            for job in self.jobs)
+        return mesh is not None and self._computing(mesh)
+
+    def _computing(self, mesh) -> bool:
+        """A spectrum job for ``mesh`` is running."""
+        return any(job.kind is JobKind.SPECTRUM and job.mesh_hash == mesh.hash and job.running
+                   for job in self.jobs)
 
     def show_message(self, text: str, timeout_ms: int = 5000) -> None:
         """A passing note in the status bar."""
