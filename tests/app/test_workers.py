@@ -386,3 +386,15 @@ def test_the_subprocess_limit_is_the_dense_solvers_limit():
     from wksviewer.core.eigen import DENSE_LIMIT
 
     assert workers.SUBPROCESS_MIN_VERTICES == DENSE_LIMIT
+
+
+def test_a_jobs_text_is_shortened_in_the_middle_at_word_boundaries():
+    """The status line gives each running job a share; a long one keeps its name's start and
+    its step's end (stranger F1: one cut at 140 characters hid B's job behind A's)."""
+    from wksviewer.app.job_bar import _shortened
+
+    text = ("A: spectrum of mesh_0000.obj (300 eigenpairs): factorizing L - σM (SuperLU) and "
+            "loading the solver's kernels (compiled once) (2 s)")
+    short = _shortened(text, 72)
+    assert short == "A: spectrum of mesh_0000.obj … kernels (compiled once) (2 s)"
+    assert len(_shortened("x" * 200, 72)) == 72 and _shortened("short", 72) == "short"

@@ -25,7 +25,13 @@ def _shortened(text: str, length: int) -> str:
     if len(text) <= length:
         return text
     head = min(32, length // 2)
-    return text[:head] + "…" + text[len(text) - (length - head - 1):]
+    start, end = text[:head], text[len(text) - (length - head - 3):]
+    # at word boundaries where there are some: "A: spectrum of x.obj … (compiled once)"
+    if " " in start[head // 2:]:
+        start = start[:start.rindex(" ")]
+    if " " in end[:len(end) // 2]:
+        end = end[end.index(" ") + 1:]
+    return start + " … " + end
 
 
 class JobBar:
