@@ -238,6 +238,32 @@ def test_screenshots_at_a_chosen_resolution(picked, qtbot, tmp_path):
             (OUT / name).write_bytes((tmp_path / name).read_bytes())
 
 
+def test_a_viewports_picture_has_the_whole_color_bar_and_the_screen_keeps_its_own(
+        picked, monkeypatch):
+    """On screen the color bar lies across both viewports; a viewport's picture had half of
+    it (stranger F8): for the picture it is drawn inside that viewport, then put back."""
+    from wksviewer.app import export_menu
+
+    scene = picked.scene
+    bar, title = scene.scalar_bar, scene.scalar_title
+    on_screen = (bar.GetPosition(), bar.GetWidth(), title.GetPosition())
+    real = export_menu._render_window_image
+    seen = []
+
+    def rendering(scene, scale):
+        seen.append((bar.GetPosition()[0], bar.GetWidth(), title.GetPosition()[0]))
+        return real(scene, scale)
+
+    monkeypatch.setattr(export_menu, "_render_window_image", rendering)
+    for slot in (0, 1):
+        x0, _, x1, _ = scene.renderers[slot].GetViewport()
+        image = export_menu.viewport_image(scene, slot)
+        left, width, caption = seen[-1]
+        assert x0 <= left and left + width < caption < x1  # bar, then its caption, inside
+        assert image.width() > 0
+        assert (bar.GetPosition(), bar.GetWidth(), title.GetPosition()) == on_screen
+
+
 def test_the_cache_dialog_shows_clears_and_caps(make_window, qtbot, tmp_path, monkeypatch):
     from wksviewer.app.cache_dialog import SETTING, CacheDialog, apply_cache_setting
     from wksviewer.core import compute_spectrum

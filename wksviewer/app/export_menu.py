@@ -169,15 +169,35 @@ def _render_window_image(scene, scale: int) -> QImage:
 
 
 def viewport_image(scene, slot: int, scale: int = 1) -> QImage:
-    """Viewport ``slot`` (0 = A, 1 = B) with its part of the overlay (lines,
-    color bar) at ``scale`` times its size on screen."""
-    image = _render_window_image(scene, scale)
-    height, width = image.height(), image.width()
+    """Viewport ``slot`` (0 = A, 1 = B) with its part of the overlay (lines) and the whole
+    color bar, moved inside it for the picture, at ``scale`` times its size on screen."""
     x0, y0, x1, y1 = scene.renderers[slot].GetViewport()
+    with _color_bar_within(scene, x0, x1):
+        image = _render_window_image(scene, scale)
+    scene.render()  # the bar back where it is on screen
+    height, width = image.height(), image.width()
     # rows run top to bottom here, the viewport's y bottom to top
     top, bottom = round((1 - y1) * height), round((1 - y0) * height)
     left, right = round(x0 * width), round(x1 * width)
     return image.copy(left, top, right - left, bottom - top)
+
+
+@contextmanager
+def _color_bar_within(scene, x0: float, x1: float):
+    """The color bar and its caption inside ``x0 … x1`` of the window (one viewport): on
+    screen they lie across both, and a viewport's picture had half a bar (stranger F8)."""
+    bar, title = scene.scalar_bar, scene.scalar_title
+    kept = (bar.GetPosition(), bar.GetWidth(), title.GetPosition())
+    width = x1 - x0
+    bar.SetPosition(x0 + 0.05 * width, kept[0][1])
+    bar.SetWidth(0.6 * width)
+    title.SetPosition(x0 + 0.67 * width, kept[2][1])
+    try:
+        yield
+    finally:
+        bar.SetPosition(*kept[0])
+        bar.SetWidth(kept[1])
+        title.SetPosition(*kept[2])
 
 
 def _qimage(pixels: np.ndarray) -> QImage:
