@@ -345,6 +345,19 @@ def test_standbys_warm_up_and_load_the_kernels_one_after_the_other(monkeypatch):
     assert calls[-1] == ("request", "mesh", 300)
 
 
+def test_a_request_that_comes_while_a_standby_waits_for_the_one_before_runs_at_once(
+        monkeypatch):
+    """Someone waits for that spectrum now: it does not wait for the other standby's warm-up
+    and its own (stranger F5: "starting the solver process (11 s)" under load)."""
+    before = (threading.Event(), threading.Event())  # the one before: still warming up
+    calls, requests, (ready, warmed), thread = _run_standby(monkeypatch, 30.0, before=before)
+    time.sleep(0.2)
+    requests.put(("mesh", 300))
+    thread.join(10)
+    assert calls == [("request", "mesh", 300)]  # no warm-up, no kernels first
+    assert ready.is_set() and warmed.is_set() and not before[0].is_set()
+
+
 def test_standbys_nobody_takes_are_ended():
     from wksviewer.app import _spectrum_process as standby_side
 

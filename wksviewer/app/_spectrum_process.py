@@ -146,40 +146,63 @@ def standby_child(requests, channel, before=None, events=None,
     just before it, if any: the warm-ups run one after the other (the window, starting on
     the other core, is slower by a third of a second with two at once beside it), and so do
     the kernels' loads (on a fresh install the first compiles them into numba's cache, the
-    next only loads them: two compiles at once would take twice the CPU). ``ready`` is set
-    after the warm-up. A request that comes within ``kernels_after`` seconds runs at once;
-    otherwise the standby first loads the numba kernels. ``warmed`` is set once this
-    standby will not load them any more (loaded, or a request taken)."""
+    next only loads them: two compiles at once would take twice the CPU). A request that
+    comes while this standby waits for the one before it runs at once, without a warm-up
+    (someone waits for it now; its solve imports what the warm-up would have). ``ready`` is
+    set after the warm-up (or instead of it). A request that comes within ``kernels_after``
+    seconds runs at once; otherwise the standby first loads the numba kernels. ``warmed`` is
+    set once this standby will not load them any more (loaded, or a request taken)."""
     _lower_priority()
     ready, warmed = events if events is not None else (None, None)
     started = time.monotonic()
+    request = _NOTHING
     if before is not None:
-        before[0].wait(timeout)
-    try:
-        _warm_up()
-    except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its imports
-        pass
-    if ready is not None:
-        ready.set()
-    try:
-        request = requests.get(timeout=max(0.0, kernels_after - (time.monotonic() - started)))
-    except queue_module.Empty:
-        if before is not None:
-            before[1].wait(timeout)
+        request = _wait_for(before[0], requests, timeout)
+    if request is _NOTHING:
         try:
-            _warm_up(kernels=True)
-        except Exception:  # noqa: BLE001 - the request loads them otherwise
+            _warm_up()
+        except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its imports
             pass
-        if warmed is not None:
-            warmed.set()
+        if ready is not None:
+            ready.set()
         try:
-            request = requests.get(timeout=max(0.0, timeout - (time.monotonic() - started)))
+            request = requests.get(
+                timeout=max(0.0, kernels_after - (time.monotonic() - started)))
         except queue_module.Empty:
-            return
-    if warmed is not None:
-        warmed.set()
+            if before is not None:
+                before[1].wait(timeout)
+            try:
+                _warm_up(kernels=True)
+            except Exception:  # noqa: BLE001 - the request loads them otherwise
+                pass
+            if warmed is not None:
+                warmed.set()
+            try:
+                request = requests.get(timeout=max(0.0, timeout - (time.monotonic() - started)))
+            except queue_module.Empty:
+                return
+    for event in (ready, warmed):
+        if event is not None:
+            event.set()
     if request is not None:
         spectrum_child(channel, *request)
+
+
+#: What :func:`_wait_for` returns when no request came.
+_NOTHING = object()
+
+
+def _wait_for(event, requests, timeout: float):
+    """Wait until ``event`` is set; a request that comes first ends the wait and is returned
+    (else :data:`_NOTHING`)."""
+    deadline = time.monotonic() + timeout
+    while not event.wait(0.05):
+        try:
+            return requests.get_nowait()
+        except queue_module.Empty:
+            if time.monotonic() > deadline:
+                break
+    return _NOTHING
 
 
 def start_standbys(count: int) -> None:
