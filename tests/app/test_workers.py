@@ -45,15 +45,29 @@ def test_the_solver_process_returns_the_same_spectrum(meshes, private_temp):
     assert _leftover_folders() <= before  # the eigenvector file is removed
 
 
+def _child_messages(monkeypatch, tmp_path, mesh, k, compute):
+    """What spectrum_child, run in this process with ``compute`` as compute_spectrum, puts on
+    its queue."""
+    import queue
+
+    import wksviewer.core as core
+    from wksviewer.app._spectrum_process import spectrum_child
+
+    monkeypatch.setattr(core, "compute_spectrum", compute)
+    channel = queue.Queue()
+    spectrum_child(channel, mesh, k, False, str(tmp_path))
+    messages = []
+    while not channel.empty():
+        messages.append(channel.get())
+    return messages
+
+
 def test_the_solver_process_says_every_step_and_few_of_a_steps_counts(meshes, tmp_path,
                                                                        monkeypatch):
     """Progress from the solver: a new step is always sent, even right after another (the
     parent shows the last step with its seconds: a dropped "factorizing" left "ordering" on
     show through a whole factorization), while a step's changing counts are thinned."""
-    import queue
-
     import wksviewer.core as core
-    from wksviewer.app._spectrum_process import spectrum_child
 
     mesh = load_mesh(meshes["a"])
     real = core.compute_spectrum
@@ -66,12 +80,7 @@ def test_the_solver_process_says_every_step_and_few_of_a_steps_counts(meshes, tm
             progress(0.03, f"block Krylov: basis {m} (0 of {k} eigenpairs converged)")
         return real(mesh, k, cache=False)
 
-    monkeypatch.setattr(core, "compute_spectrum", computing)
-    channel = queue.Queue()
-    spectrum_child(channel, mesh, 10, False, str(tmp_path))
-    messages = []
-    while not channel.empty():
-        messages.append(channel.get())
+    messages = _child_messages(monkeypatch, tmp_path, mesh, 10, computing)
     said = [m[2] for m in messages if m[0] == "progress"]
     assert said[:4] == ["building Laplacian", "ordering 642 unknowns (METIS)",
                         "factorizing L - σM (SuperLU)", "block Krylov: basis 16 (0 of 10 "
@@ -109,11 +118,9 @@ def test_plain_error_names_the_file():
 def test_the_solver_process_relays_its_warnings(monkeypatch, tmp_path):
     """The child sends a warning of the solve (say the eigensolver's fallback to eigsh) as
     ("warning", text) before its result."""
-    import queue
     import warnings
 
     import wksviewer.core as core
-    from wksviewer.app._spectrum_process import spectrum_child
 
     mesh = mesh_from_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
                             [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]], name="tet")
@@ -123,12 +130,7 @@ def test_the_solver_process_relays_its_warnings(monkeypatch, tmp_path):
         warnings.warn("could not certify: falling back to eigsh", UserWarning)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(core, "compute_spectrum", warning_solve)
-    channel = queue.Queue()
-    spectrum_child(channel, mesh, 2, False, str(tmp_path))
-    messages = []
-    while not channel.empty():
-        messages.append(channel.get())
+    messages = _child_messages(monkeypatch, tmp_path, mesh, 2, warning_solve)
     kinds = [m[0] for m in messages]
     assert "warning" in kinds and kinds[-1] == "done"
     assert messages[kinds.index("warning")][1] == ("UserWarning: could not certify: falling "

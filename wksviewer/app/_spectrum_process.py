@@ -136,14 +136,14 @@ def _warm_up(kernels: bool = False) -> None:
 KERNELS_AFTER = 10.0
 
 
-def standby_child(requests, channel, before=None, events=None,
+def standby_child(requests, channel, before, events,
                   timeout: float = STANDBY_SECONDS,
                   kernels_after: float = KERNELS_AFTER) -> None:
     """At low priority: warm up (:func:`_warm_up`), then run the one request that comes
     within ``timeout`` seconds (None on the queue, or none in time: end).
 
     ``events`` are this standby's (ready, warmed), ``before`` those of the standby started
-    just before it, if any: the warm-ups run one after the other (the window, starting on
+    just before it (None for the first): the warm-ups run one after the other (the window, starting on
     the other core, is slower by a third of a second with two at once beside it), and so do
     the kernels' loads (on a fresh install the first compiles them into numba's cache, the
     next only loads them: two compiles at once would take twice the CPU). A request that
@@ -153,7 +153,7 @@ def standby_child(requests, channel, before=None, events=None,
     seconds runs at once; otherwise the standby first loads the numba kernels. ``warmed`` is
     set once this standby will not load them any more (loaded, or a request taken)."""
     _lower_priority()
-    ready, warmed = events if events is not None else (None, None)
+    ready, warmed = events
     started = time.monotonic()
     request = _NOTHING
     if before is not None:
@@ -163,8 +163,7 @@ def standby_child(requests, channel, before=None, events=None,
             _warm_up()
         except Exception:  # noqa: BLE001 - a failed warm-up only costs the request its imports
             pass
-        if ready is not None:
-            ready.set()
+        ready.set()
         try:
             request = requests.get(
                 timeout=max(0.0, kernels_after - (time.monotonic() - started)))
@@ -175,15 +174,13 @@ def standby_child(requests, channel, before=None, events=None,
                 _warm_up(kernels=True)
             except Exception:  # noqa: BLE001 - the request loads them otherwise
                 pass
-            if warmed is not None:
-                warmed.set()
+            warmed.set()
             try:
                 request = requests.get(timeout=max(0.0, timeout - (time.monotonic() - started)))
             except queue_module.Empty:
                 return
-    for event in (ready, warmed):
-        if event is not None:
-            event.set()
+    ready.set()  # (taken a request: this standby warms up and compiles nothing more)
+    warmed.set()
     if request is not None:
         spectrum_child(channel, *request)
 
